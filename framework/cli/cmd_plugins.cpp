@@ -1,0 +1,71 @@
+#include <iomanip>
+#include <iostream>
+
+#include "bearnav/pipeline.hpp"
+#include "command.hpp"
+
+namespace bearnav::cli {
+namespace {
+
+int plugins_command(int argc, char** argv) {
+  Args args("bearnav plugins [show NAME] [--config FILE]",
+            "Lists the plugins found on the search path (the build tree or install prefix, "
+            "BEARNAV_PLUGIN_PATH, and the config's plugin_paths), or shows one plugin's summary "
+            "and default parameters.");
+  args.positional("action", "'show' to describe one plugin", false)
+      .positional("name", "the plugin to show", false)
+      .option("config", "FILE", "a config whose plugin_paths are searched first");
+  if (!args.parse(argc, argv)) return 0;
+  const Config config =
+      args.has("config") ? Config::load(args.get("config")) : Config::builtin_default();
+  const PluginRegistry registry = make_registry(config);
+
+  if (args.has("action")) {
+    if (args.get("action") != "show" || !args.has("name"))
+      throw Error("plugins: expected 'bearnav plugins show NAME'");
+    const std::string name = args.get("name");
+    for (const auto& plugin : registry.plugins()) {
+      if (plugin.name != name) continue;
+      std::cout << plugin.name << " (" << to_string(plugin.kind) << " plugin, version "
+                << plugin.version << ")\n"
+                << plugin.summary << "\nfile: " << plugin.file.string()
+                << "\ndefault parameters:\n"
+                << plugin.default_params_text << "\n";
+      return 0;
+    }
+    for (const auto& problem : registry.problems())
+      if (problem.name == name)
+        throw Error("plugin '" + name + "': " + problem.file.string() + ": " + problem.reason);
+    std::vector<std::string> names;
+    std::string installed;
+    for (const auto& plugin : registry.plugins()) {
+      names.push_back(plugin.name);
+      installed += (installed.empty() ? "" : ", ") + plugin.name;
+    }
+    const std::string suggestion = nearest(name, names);
+    throw Error("no plugin named '" + name + "'" +
+                (suggestion.empty() ? "" : " (did you mean '" + suggestion + "'?)") +
+                "; installed: " + (installed.empty() ? "none" : installed));
+  }
+
+  std::cout << std::left << std::setw(14) << "NAME" << std::setw(9) << "KIND" << std::setw(9)
+            << "VERSION" << "FILE\n";
+  for (const auto& plugin : registry.plugins())
+    std::cout << std::setw(14) << plugin.name << std::setw(9) << to_string(plugin.kind)
+              << std::setw(9) << plugin.version << plugin.file.string() << "\n";
+  for (const auto& problem : registry.problems())
+    std::cerr << "skipped " << problem.file.string() << ": " << problem.reason << "\n";
+  if (registry.plugins().empty()) {
+    std::cerr << "no plugins found; searched:";
+    for (const auto& p : registry.search_path()) std::cerr << " " << p.string();
+    std::cerr << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+BEARNAV_COMMAND(plugins, "plugins", "list the installed plugins, or show one", plugins_command);
+
+}  // namespace bearnav::cli

@@ -1,0 +1,17 @@
+#pragma once
+#include <filesystem>
+#include <opencv2/core.hpp>
+
+#include "bearnav/export.hpp"
+
+namespace bearnav {
+
+// Reads an image as 8-bit greyscale; throws Error naming the file when it is missing or not an
+// image OpenCV can decode.
+BEARNAV_API cv::Mat read_gray_image(const std::filesystem::path& file);
+// Writes through a temporary file and a rename, so a reader never sees half an image.
+BEARNAV_API void write_image_atomically(const std::filesystem::path& file, const cv::Mat& image);
+// Greyscale 8-bit view of any 8-bit image (1, 3 or 4 channels).
+BEARNAV_API cv::Mat to_gray(const cv::Mat& image);
+
+}  // namespace bearnav

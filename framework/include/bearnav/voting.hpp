@@ -1,0 +1,40 @@
+#pragma once
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "bearnav/plugin.hpp"
+
+namespace bearnav {
+
+// One matched pair: a feature of the taught (map) image and its partner in the current view.
+struct Match {
+  cv::Point2f map_point;
+  cv::Point2f view_point;
+  float distance = 0.f;  // descriptor distance in the descriptor's norm
+};
+
+struct VoteResult {
+  // False when too few matches agree: the caller must then steer by the path profile alone and
+  // must not read shift_px.
+  bool conclusive = false;
+  double shift_px = 0.0;  // view x minus map x of the scene (positive: scene moved right)
+  int support = 0;        // matches that agree with shift_px
+  double confidence = 0.0;  // 0..1, support relative to all considered matches
+  std::vector<bool> inliers;  // one per input match
+
+  // The score curve the strategy used, for display: scores[i] belongs to shift
+  // curve_origin_px + i * curve_step_px.
+  std::vector<double> scores;
+  double curve_origin_px = 0.0;
+  double curve_step_px = 1.0;
+};
+
+// Turns matched pairs into a horizontal shift, in the manner of a Nav2 plugin: a narrow interface,
+// configured once from its parameters, then called once per frame.
+class BEARNAV_API VotingStrategy : public Plugin {
+ public:
+  ~VotingStrategy() override;
+  virtual VoteResult vote(const std::vector<Match>& matches, const cv::Size& image_size) = 0;
+};
+
+}  // namespace bearnav

@@ -1,0 +1,191 @@
+#include "bearnav/config.hpp"
+
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace bearnav {
+namespace {
+
+// Every key a config may hold, with its default. Plugin parameters ("params") are checked
+// against each plugin's own defaults instead, once the plugin is known.
+const char* const kDefaultConfig = R"json({
+  "plugin_paths": [],
+  "feature": {
+    "detector": {"name": "orb", "params": {}},
+    "descriptor": {"name": "orb", "params": {}}
+  },
+  "matching": {"ratio": 0.7, "cross_check": false},
+  "voting": {"name": "histogram", "params": {}},
+  // the robot backend plugin that teach and repeat drive
+  "robot": {"name": "sim", "params": {}},
+  // map_spacing: metres between local maps; control_period: s per step; max_duration: s of robot time
+  "teach": {"map_spacing": 0.2, "control_period": 0.1, "max_duration": 3600},
+  // mode: profile+vision|profile|vision; gain: rad/s per rad of bearing; max_correction: rad/s
+  "repeat": {"mode": "profile+vision", "gain": 1.0, "max_correction": 1.0, "traversals": 1,
+             "control_period": 0.1, "vision_only_speed": 0.3, "stall_timeout": 30},
+  // thumbnail_width: px of the greyscale thumbnail per local map (0: none); fsync: crash-safe commits
+  "map": {"thumbnail_width": 64, "fsync": true}
+})json";
+
+// Places where a plugin may be named by a bare string ("detector": "agast").
+const std::vector<std::string> kPluginSpecPointers = {"/feature/detector", "/feature/descriptor",
+                                                      "/voting", "/robot"};
+
+std::string shown(const nlohmann::json& value) {
+  std::string text = value.dump();
+  return text.size() > 60 ? text.substr(0, 57) + "..." : text;
+}
+
+size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diagonal = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+// Bare-string plugin names become {"name": ..., "params": {}}, and a detector named without a
+// descriptor also describes, so `"feature": {"detector": "surf"}` means SURF+SURF.
+nlohmann::json normalise_plugin_specs(nlohmann::json user) {
+  if (!user.is_object()) return user;
+  for (const auto& pointer : kPluginSpecPointers) {
+    const nlohmann::json::json_pointer at(pointer);
+    if (user.contains(at) && user[at].is_string())
+      user[at] = {{"name", user[at]}, {"params", nlohmann::json::object()}};
+  }
+  const nlohmann::json::json_pointer detector("/feature/detector");
+  const nlohmann::json::json_pointer descriptor("/feature/descriptor");
+  if (user.contains(detector) && !user.contains(descriptor) && user["feature"].is_object())
+    user[descriptor] = user[detector];
+  return user;
+}
+
+std::string strip_json_exception_prefix(const std::string& what) {
+  const auto end = what.find("] ");
+  return what.rfind("[json.exception", 0) == 0 && end != std::string::npos ? what.substr(end + 2)
+                                                                           : what;
+}
+
+}  // namespace
+
+std::string nearest(const std::string& word, const std::vector<std::string>& choices) {
+  std::string best;
+  size_t best_distance = std::max<size_t>(2, word.size() / 3) + 1;
+  for (const auto& choice : choices) {
+    const size_t d = edit_distance(word, choice);
+    if (d < best_distance) {
+      best_distance = d;
+      best = choice;
+    }
+  }
+  return best;
+}
+
+nlohmann::json merge_checked(const nlohmann::json& defaults, const nlohmann::json& user,
+                             const std::string& pointer,
+                             const std::vector<std::string>& opaque_keys) {
+  if (!user.is_object())
+    throw ParamError(pointer.empty() ? "/" : pointer, "expected an object, got " + shown(user));
+  nlohmann::json merged = defaults;
+  for (const auto& [key, value] : user.items()) {
+    const std::string here = pointer + "/" + key;
+    if (!defaults.contains(key)) {
+      std::vector<std::string> valid;
+      for (const auto& item : defaults.items()) valid.push_back(item.key());
+      std::string message = "unknown key";
+      const std::string suggestion = nearest(key, valid);
+      if (!suggestion.empty()) message += " (did you mean \"" + suggestion + "\"?)";
+      std::string list;
+      for (const auto& v : valid) list += (list.empty() ? "" : ", ") + v;
+      message += valid.empty() ? "; this object takes no keys" : "; valid keys: " + list;
+      throw ParamError(here, message);
+    }
+    const bool opaque = std::find(opaque_keys.begin(), opaque_keys.end(), key) != opaque_keys.end();
+    if (defaults[key].is_object() && !opaque)
+      merged[key] = merge_checked(defaults[key], value, here, opaque_keys);
+    else
+      merged[key] = value;
+  }
+  return merged;
+}
+
+const nlohmann::json& Config::defaults() {
+  static const nlohmann::json parsed =
+      nlohmann::json::parse(kDefaultConfig, nullptr, true, /*ignore_comments=*/true);
+  return parsed;
+}
+
+Config::Config(nlohmann::json merged, std::string origin, fs::path base_dir)
+    : merged_(std::move(merged)), origin_(std::move(origin)), base_dir_(std::move(base_dir)) {}
+
+Config Config::from_json(const nlohmann::json& user, const std::string& origin) {
+  Config config(nlohmann::json(), origin, fs::current_path());
+  config.merged_ = config.annotate(
+      [&] { return merge_checked(defaults(), normalise_plugin_specs(user), "", {"params"}); });
+  return config;
+}
+
+Config Config::builtin_default() { return from_json(nlohmann::json::object(), "built-in default"); }
+
+Config Config::load(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw Error(file.string() + ": cannot read the config file (does it exist?)");
+  std::stringstream text;
+  text << in.rdbuf();
+  nlohmann::json user;
+  try {
+    user = nlohmann::json::parse(text.str(), nullptr, true, /*ignore_comments=*/true);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw Error(file.string() + ": not valid JSON: " + strip_json_exception_prefix(e.what()));
+  }
+  if (!user.is_object())
+    throw Error(file.string() + ": expected a JSON object at the top level, got " + shown(user));
+  Config config = from_json(user, file.string());
+  config.base_dir_ = file.parent_path().empty() ? fs::current_path() : file.parent_path();
+  return config;
+}
+
+PluginSpec Config::plugin(const std::string& pointer) const {
+  return annotate([&] {
+    const Params spec(merged_.at(nlohmann::json::json_pointer(pointer)), pointer);
+    const nlohmann::json& params = spec.raw("params");
+    if (!params.is_object())
+      throw ParamError(pointer + "/params", "expected an object, got " + shown(params));
+    return PluginSpec{spec.string("name"), params, pointer};
+  });
+}
+
+Params Config::section(const std::string& pointer) const {
+  const nlohmann::json::json_pointer at(pointer);
+  if (!merged_.contains(at)) throw Error(origin_ + ": " + pointer + ": missing section");
+  return Params(merged_.at(at), pointer);
+}
+
+std::vector<fs::path> Config::plugin_paths() const {
+  return annotate([&] {
+    const nlohmann::json& list = merged_.at("plugin_paths");
+    if (!list.is_array())
+      throw ParamError("/plugin_paths", "expected a list of folders, got " + shown(list));
+    std::vector<fs::path> paths;
+    for (size_t i = 0; i < list.size(); ++i) {
+      if (!list[i].is_string())
+        throw ParamError("/plugin_paths/" + std::to_string(i),
+                         "expected a folder name, got " + shown(list[i]));
+      const fs::path path(list[i].get<std::string>());
+      paths.push_back(path.is_absolute() ? path : base_dir_ / path);
+    }
+    return paths;
+  });
+}
+
+}  // namespace bearnav

@@ -1,0 +1,40 @@
+// Out-of-line destructors give each interface a key function, so its vtable and type_info live in
+// the framework library and are shared by every plugin (dynamic_cast works across objects).
+#include "bearnav/error.hpp"
+#include "bearnav/features.hpp"
+#include "bearnav/robot.hpp"
+#include "bearnav/voting.hpp"
+
+namespace bearnav {
+
+const char* to_string(PluginKind kind) {
+  switch (kind) {
+    case PluginKind::Feature: return "feature";
+    case PluginKind::Voting: return "voting";
+    case PluginKind::Robot: return "robot";
+  }
+  return "unknown";
+}
+
+Plugin::~Plugin() = default;
+FeatureFrontend::~FeatureFrontend() = default;
+VotingStrategy::~VotingStrategy() = default;
+RobotBackend::~RobotBackend() = default;
+
+void FeatureFrontend::detect(const cv::Mat&, std::vector<cv::KeyPoint>&) {
+  throw Error("this feature plugin cannot detect keypoints; pair it with a detector");
+}
+
+void FeatureFrontend::compute(const cv::Mat&, std::vector<cv::KeyPoint>&, cv::Mat&) {
+  throw Error("this feature plugin cannot describe keypoints; pair it with a descriptor");
+}
+
+void FeatureFrontend::detect_and_compute(const cv::Mat& image, std::vector<cv::KeyPoint>& keypoints,
+                                         cv::Mat& descriptors) {
+  detect(image, keypoints);
+  compute(image, keypoints, descriptors);
+}
+
+DescriptorInfo FeatureFrontend::descriptor_info() const { return {}; }
+
+}  // namespace bearnav

@@ -1,0 +1,1 @@
+bearnav_add_plugin(NAME agast SOURCES agast_detector.cpp)

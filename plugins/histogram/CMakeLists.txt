@@ -1,0 +1,1 @@
+bearnav_add_plugin(NAME histogram SOURCES histogram_voting.cpp)

@@ -1,0 +1,111 @@
+// Histogram voting as in the BearNav paper: every match votes with its horizontal displacement,
+// the most voted bin wins and is refined by the mean displacement of the matches in and around it.
+#include <algorithm>
+#include <cmath>
+
+#include "bearnav/params.hpp"
+#include "bearnav/voting.hpp"
+
+namespace {
+
+class HistogramVoting final : public bearnav::VotingStrategy {
+ public:
+  explicit HistogramVoting(const bearnav::Params& params)
+      : bin_width_(params.positive_number("bin_width")),
+        max_shift_px_(params.non_negative_number("max_shift_px")),
+        max_vertical_px_(params.non_negative_number("max_vertical_px")),
+        inlier_window_bins_(params.number_in("inlier_window_bins", 0.5, 20.0)),
+        min_support_(params.integer_in("min_support", 1, 100000)) {}
+
+  bearnav::VoteResult vote(const std::vector<bearnav::Match>& matches,
+                           const cv::Size& image_size) override {
+    bearnav::VoteResult result;
+    result.inliers.assign(matches.size(), false);
+    const double max_shift = max_shift_px_ > 0 ? max_shift_px_ : image_size.width;
+    // Bins are centred on multiples of the bin width, so a displacement of -3 px and one of +3 px
+    // share the centre bin. floor() (not truncation toward zero) keeps negative bins as wide as
+    // positive ones, the defect of the original code.
+    const int half_bins = static_cast<int>(std::ceil(max_shift / bin_width_));
+    const int bins = 2 * half_bins + 1;
+    result.curve_step_px = bin_width_;
+    result.curve_origin_px = -(half_bins + 0.5) * bin_width_;
+    result.scores.assign(bins, 0.0);
+
+    std::vector<int> bin_of(matches.size(), -1);
+    int considered = 0;
+    for (size_t i = 0; i < matches.size(); ++i) {
+      const cv::Point2f d = matches[i].view_point - matches[i].map_point;
+      if (std::abs(d.y) > max_vertical_px_ || std::abs(d.x) > max_shift) continue;
+      const int bin = static_cast<int>(std::floor((d.x - result.curve_origin_px) / bin_width_));
+      if (bin < 0 || bin >= bins) continue;
+      bin_of[i] = bin;
+      result.scores[bin] += 1.0;
+      ++considered;
+    }
+    if (considered == 0) return result;
+
+    int winner = 0;
+    for (int b = 1; b < bins; ++b)
+      if (better(result.scores, b, winner, half_bins)) winner = b;
+
+    const double centre = result.curve_origin_px + (winner + 0.5) * bin_width_;
+    const double window = inlier_window_bins_ * bin_width_;
+    double sum = 0.0;
+    for (size_t i = 0; i < matches.size(); ++i) {
+      if (bin_of[i] < 0) continue;
+      const double dx = matches[i].view_point.x - matches[i].map_point.x;
+      if (std::abs(dx - centre) > window) continue;
+      result.inliers[i] = true;
+      sum += dx;
+      ++result.support;
+    }
+    result.confidence = static_cast<double>(result.support) / considered;
+    result.conclusive = result.support >= min_support_;
+    if (result.support > 0) result.shift_px = sum / result.support;
+    return result;
+  }
+
+ private:
+  // The fuller bin wins; a tie goes to the bin with fuller neighbours, then to the smaller shift,
+  // so the result never depends on the order of the matches.
+  static bool better(const std::vector<double>& scores, int a, int b, int centre_bin) {
+    if (scores[a] != scores[b]) return scores[a] > scores[b];
+    auto around = [&](int i) {
+      return scores[i] + (i > 0 ? scores[i - 1] : 0.0) +
+             (i + 1 < static_cast<int>(scores.size()) ? scores[i + 1] : 0.0);
+    };
+    if (around(a) != around(b)) return around(a) > around(b);
+    return std::abs(a - centre_bin) < std::abs(b - centre_bin);
+  }
+
+  double bin_width_;
+  double max_shift_px_;
+  double max_vertical_px_;
+  double inlier_window_bins_;
+  int min_support_;
+};
+
+bearnav::Plugin* create(const nlohmann::json& params) {
+  return new HistogramVoting(bearnav::Params(params));
+}
+
+// Defaults of the original system: 20 px bins, 50 px vertical limit, inliers within 1.5 bins of
+// the winner, 3 inliers to steer.
+const bearnav::PluginDescriptor descriptor{
+    bearnav::kPluginAbiVersion,
+    "histogram",
+    bearnav::PluginKind::Voting,
+    "1.0.0",
+    "histogram of horizontal displacements; the fullest bin, refined by the mean of its inliers",
+    R"({
+      "bin_width": 20,            // px per histogram bin
+      "max_shift_px": 0,          // largest |shift| considered, px; 0 = the image width
+      "max_vertical_px": 50,      // matches displaced more than this vertically do not vote
+      "inlier_window_bins": 1.5,  // matches this many bins around the winner are inliers
+      "min_support": 3            // fewer inliers than this is inconclusive
+    })",
+    &create};
+
+}  // namespace
+
+BEARNAV_EXPORT_PLUGIN(descriptor)

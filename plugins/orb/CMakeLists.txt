@@ -1,0 +1,1 @@
+bearnav_add_plugin(NAME orb SOURCES orb_frontend.cpp)

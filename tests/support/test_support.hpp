@@ -1,0 +1,45 @@
+#pragma once
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "bearnav/registry.hpp"
+
+namespace bearnav::test {
+
+// ../shared/datasets, or empty when the recorded data is not beside this checkout.
+std::filesystem::path shared_datasets_dir();
+
+// A registry over the plugins of this build tree only.
+const PluginRegistry& build_registry();
+
+// A fresh folder under the test temp dir, removed when the returned object goes away.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// Runs a command line through the shell; returns its exit status and fills `output` with stdout
+// and stderr together.
+int run_command(const std::string& command, std::string* output);
+
+std::filesystem::path bin_dir();
+std::filesystem::path source_dir();
+
+}  // namespace bearnav::test
+
+// Skips the current test, naming what is missing, when the shared datasets are not there.
+#define BEARNAV_REQUIRE_SHARED_DATA()                                                        \
+  do {                                                                                       \
+    if (::bearnav::test::shared_datasets_dir().empty())                                      \
+      GTEST_SKIP() << "../shared/datasets not found beside the checkout; skipping test on "  \
+                      "recorded data";                                                       \
+  } while (0)
