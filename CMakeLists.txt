@@ -32,9 +32,9 @@ include(framework/cmake/BearnavPlugin.cmake)
 
 add_subdirectory(framework)
 
-# Each plugin, robot and benchmark is a folder of its own with its own CMakeLists.txt.
+# Each plugin, robot, benchmark and test suite is a folder of its own with its own CMakeLists.txt.
 function(bearnav_add_child_folders parent)
-  file(GLOB children LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/${parent}/*)
+  file(GLOB children LIST_DIRECTORIES true ${parent}/*)
   list(SORT children)
   foreach(child ${children})
     if(EXISTS ${child}/CMakeLists.txt)
@@ -42,10 +42,10 @@ function(bearnav_add_child_folders parent)
     endif()
   endforeach()
 endfunction()
-bearnav_add_child_folders(plugins)
-bearnav_add_child_folders(robots)
+bearnav_add_child_folders(${PROJECT_SOURCE_DIR}/plugins)
+bearnav_add_child_folders(${PROJECT_SOURCE_DIR}/robots)
 if(BEARNAV_BUILD_BENCHMARKS)
-  bearnav_add_child_folders(benchmarks)
+  bearnav_add_child_folders(${PROJECT_SOURCE_DIR}/benchmarks)
 endif()
 
 if(BEARNAV_BUILD_TESTS)

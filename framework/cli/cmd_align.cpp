@@ -31,8 +31,7 @@ int align_command(int argc, char** argv) {
   const int runs = args.get_int("runs");
   if (runs < 1) throw Error("--runs: expected an integer >= 1, got " + std::to_string(runs));
 
-  const Config config =
-      args.has("config") ? Config::load(args.get("config")) : Config::builtin_default();
+  const Config config = config_option(args);
   cv::Mat map_image, view_image;
   std::optional<int> true_shift;
   if (args.has("MAP_IMAGE")) {

@@ -27,8 +27,7 @@ int features_command(int argc, char** argv) {
   if (extension != ".yml" && extension != ".yaml")
     throw Error(out.string() + ": expected a .yml or .yaml file name");
 
-  const Config config =
-      args.has("config") ? Config::load(args.get("config")) : Config::builtin_default();
+  const Config config = config_option(args);
   const cv::Mat image = read_gray_image(args.get("IMAGE"));
   const PluginRegistry registry = make_registry(config);
   const auto pipeline = make_pipeline(config, registry);

@@ -16,8 +16,7 @@ int plugins_command(int argc, char** argv) {
       .positional("name", "the plugin to show", false)
       .option("config", "FILE", "a config whose plugin_paths are searched first");
   if (!args.parse(argc, argv)) return 0;
-  const Config config =
-      args.has("config") ? Config::load(args.get("config")) : Config::builtin_default();
+  const Config config = config_option(args);
   const PluginRegistry registry = make_registry(config);
 
   if (args.has("action")) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <iostream>
 
+#include "bearnav/config.hpp"
 #include "bearnav/error.hpp"
 
 namespace bearnav::cli {
@@ -103,26 +104,35 @@ std::optional<std::string> Args::get_optional(const std::string& name) const {
   return get(name);
 }
 
-double Args::get_number(const std::string& name) const {
-  const std::string text = get(name);
+namespace {
+
+// Whole-word numeric parsing: "12abc" is an error, not 12.
+template <class Number, class Parse>
+Number parse_whole(const std::string& option, const std::string& text, const char* expected,
+                   Parse parse) {
   try {
     size_t used = 0;
-    const double value = std::stod(text, &used);
+    const Number value = parse(text, &used);
     if (used == text.size()) return value;
   } catch (const std::exception&) {
   }
-  throw Error("--" + name + ": expected a number, got '" + text + "'");
+  throw Error("--" + option + ": expected " + expected + ", got '" + text + "'");
+}
+
+}  // namespace
+
+double Args::get_number(const std::string& name) const {
+  return parse_whole<double>(name, get(name), "a number",
+                             [](const std::string& t, size_t* used) { return std::stod(t, used); });
 }
 
 int Args::get_int(const std::string& name) const {
-  const std::string text = get(name);
-  try {
-    size_t used = 0;
-    const int value = std::stoi(text, &used);
-    if (used == text.size()) return value;
-  } catch (const std::exception&) {
-  }
-  throw Error("--" + name + ": expected an integer, got '" + text + "'");
+  return parse_whole<int>(name, get(name), "an integer",
+                          [](const std::string& t, size_t* used) { return std::stoi(t, used); });
+}
+
+Config config_option(const Args& args) {
+  return args.has("config") ? Config::load(args.get("config")) : Config::builtin_default();
 }
 
 const std::vector<std::string>& Args::list(const std::string& name) const {

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "bearnav/config.hpp"
+
 namespace bearnav::cli {
 
 // A small argument parser that gives every subcommand the same --help and the same one-line
@@ -55,6 +57,9 @@ class Args {
   std::map<std::string, std::vector<std::string>> values_;
   std::map<std::string, bool> flags_;
 };
+
+// The config named by --config, or the built-in default when the option is absent.
+Config config_option(const Args& args);
 
 using CommandFunction = std::function<int(int argc, char** argv)>;
 
