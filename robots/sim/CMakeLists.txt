@@ -24,23 +24,13 @@ const std::vector<ShippedPath>& shipped_paths() {
 }  // namespace bearnav::sim
 ]=] @ONLY)
 
-# The simulator's pieces, shared by the plugin and the render benchmark.
-add_library(bearnav_sim_core STATIC
+bearnav_add_plugin(NAME sim SOURCES
   src/kinematics.cpp
   src/path_script.cpp
   src/renderer.cpp
   src/sim_backend.cpp
+  src/sim_plugin.cpp
   src/world.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/shipped_paths.cpp)
-target_include_directories(bearnav_sim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(bearnav_sim_core PUBLIC bearnav)
-target_compile_options(bearnav_sim_core PRIVATE -Wall -Wextra)
-set_target_properties(bearnav_sim_core PROPERTIES POSITION_INDEPENDENT_CODE ON
-  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
-
-bearnav_add_plugin(NAME sim SOURCES src/sim_plugin.cpp LIBRARIES bearnav_sim_core)
-
-# Prints the time to render one frame (and to step the whole backend), so the closed-loop demo's
-# budget can be checked: `bearnav-sim-bench`.
-add_executable(bearnav-sim-bench bench/render_bench.cpp)
-target_link_libraries(bearnav-sim-bench PRIVATE bearnav_sim_core)
+target_include_directories(bearnav_plugin_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(bearnav_plugin_sim PRIVATE -Wall -Wextra)
