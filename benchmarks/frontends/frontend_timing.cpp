@@ -6,12 +6,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "bearnav/cli_args.hpp"
 #include "bearnav/config.hpp"
 #include "bearnav/error.hpp"
 #include "bearnav/image_io.hpp"
@@ -78,40 +77,26 @@ double median(std::vector<double> values) {
   return values[values.size() / 2];
 }
 
-void usage() {
-  std::printf(
-      "usage: bearnav frontend-timing [--repeats N] [--hessian-threshold T]\n"
-      "Times feature extraction (detect + describe) per image for surf, upright surf, surf+brief,\n"
-      "orb and agast+brief on 640x480, 1024x384 and 320x240 images, 1 and 2 threads; prints the\n"
-      "median of N runs (default 15) and the keypoint count. SURF uses hessian_threshold T\n"
-      "(default 400, the original system's). Frontends whose plugin is absent are skipped.\n");
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  int repeats = 15;
-  double hessian_threshold = 400.0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--help" || arg == "-h") {
-      usage();
-      return 0;
-    }
-    if ((arg == "--repeats" || arg == "--hessian-threshold") && i + 1 < argc) {
-      char* end = nullptr;
-      const double value = std::strtod(argv[++i], &end);
-      if (*end != '\0' || value <= 0) {
-        std::fprintf(stderr, "bearnav frontend-timing: %s expects a positive number, got '%s'\n",
-                     arg.c_str(), argv[i]);
-        return 2;
-      }
-      if (arg == "--repeats") repeats = static_cast<int>(value);
-      else hessian_threshold = value;
-      continue;
-    }
-    std::fprintf(stderr, "bearnav frontend-timing: unknown argument '%s' (see --help)\n",
-                 arg.c_str());
+  bearnav::cli::Args args(
+      "bearnav frontend-timing [--repeats N] [--hessian-threshold T]",
+      "Times feature extraction (detect + describe) per image for surf, upright surf, surf+brief, "
+      "orb and agast+brief on 640x480, 1024x384 and 320x240 images, 1 and 2 threads; prints the "
+      "median of N runs and the keypoint count. Frontends whose plugin is absent are skipped.");
+  args.option("repeats", "N", "timed runs per case", "15")
+      .option("hessian-threshold", "T", "SURF's threshold (400 is the original system's)", "400");
+  int repeats = 0;
+  double hessian_threshold = 0;
+  try {
+    if (!args.parse(argc, argv)) return 0;
+    repeats = args.get_int("repeats");
+    hessian_threshold = args.get_number("hessian-threshold");
+    if (repeats < 1 || hessian_threshold <= 0)
+      throw bearnav::Error("--repeats and --hessian-threshold must be positive");
+  } catch (const bearnav::Error& e) {
+    std::fprintf(stderr, "bearnav frontend-timing: %s\n", e.what());
     return 2;
   }
 

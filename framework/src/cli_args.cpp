@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <iostream>
+#include <sstream>
 
 #include "bearnav/error.hpp"
 
@@ -146,7 +147,22 @@ bool Args::flag_set(const std::string& name) const {
 }
 
 void Args::print_help() const {
-  std::cout << "usage: " << usage_ << "\n\n" << description_ << "\n";
+  std::cout << "usage: " << usage_ << "\n\n";
+  // wrap the description at word boundaries for an 80-column terminal
+  size_t column = 0;
+  std::istringstream words(description_);
+  for (std::string word; words >> word;) {
+    if (column > 0 && column + 1 + word.size() > 79) {
+      std::cout << "\n";
+      column = 0;
+    } else if (column > 0) {
+      std::cout << ' ';
+      ++column;
+    }
+    std::cout << word;
+    column += word.size();
+  }
+  std::cout << "\n";
   if (!positionals_.empty()) std::cout << "\narguments:\n";
   for (const auto& p : positionals_)
     std::cout << "  " << p.name << std::string(std::max<int>(2, 24 - static_cast<int>(p.name.size())), ' ')
