@@ -1,3 +1,5 @@
+#include <cstdio>
+
 #include "bearnav/error.hpp"
 #include "bearnav/image_io.hpp"
 #include "bearnav/pipeline.hpp"
@@ -32,12 +34,16 @@ TEST_P(AlignRealPhotograph, RecoversAKnownShiftWithinTwoPixels) {
     ASSERT_TRUE(result.vote.conclusive) << "shift " << shift;
     EXPECT_NEAR(result.vote.shift_px, shift, 2.0) << aligner.pipeline().name();
     EXPECT_GT(result.vote.support, 50);
+    std::printf("%s: true shift %+d px, found %+.2f px, support %d\n",
+                aligner.pipeline().name().c_str(), shift, result.vote.shift_px, result.vote.support);
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(Frontends, AlignRealPhotograph,
                          ::testing::Values(std::make_pair("orb", "orb"),
-                                           std::make_pair("agast", "brief")),
+                                           std::make_pair("agast", "brief"),
+                                           std::make_pair("surf", "surf"),
+                                           std::make_pair("surf", "brief")),
                          [](const auto& info) {
                            return std::string(info.param.first) + "_" + info.param.second;
                          });
