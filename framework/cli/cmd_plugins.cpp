@@ -1,11 +1,34 @@
 #include <iomanip>
 #include <iostream>
+#include <sstream>
 
 #include "bearnav/pipeline.hpp"
 #include "command.hpp"
 
 namespace bearnav::cli {
 namespace {
+
+// Plugins write their defaults as an indented raw string inside C++ code; print them flush left.
+std::string dedented(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  size_t indent = std::string::npos;
+  for (size_t i = 1; i < lines.size(); ++i) {
+    const size_t first = lines[i].find_first_not_of(' ');
+    if (first == std::string::npos) continue;
+    // a closing brace sits one level left of the entries
+    indent = std::min(indent, lines[i][first] == '}' ? first + 2 : first);
+  }
+  std::string out = lines.empty() ? "" : lines[0];
+  for (size_t i = 1; i < lines.size(); ++i) {
+    const size_t first = lines[i].find_first_not_of(' ');
+    const size_t cut = std::min(first == std::string::npos ? lines[i].size() : first,
+                                indent == std::string::npos ? 0 : indent - 2);
+    out += "\n" + lines[i].substr(cut);
+  }
+  return out;
+}
 
 int plugins_command(int argc, char** argv) {
   Args args("bearnav plugins [show NAME] [--config FILE]",
@@ -29,7 +52,7 @@ int plugins_command(int argc, char** argv) {
                 << plugin.version << ")\n"
                 << plugin.summary << "\nfile: " << plugin.file.string()
                 << "\ndefault parameters:\n"
-                << plugin.default_params_text << "\n";
+                << dedented(plugin.default_params_text) << "\n";
       return 0;
     }
     for (const auto& problem : registry.problems())
