@@ -45,12 +45,23 @@ struct Frame {
   cv::Point at(double x, double y) const { return {px(x), py(y)}; }
 };
 
-Frame make_frame(cv::Size size, bool log_x) {
-  if (size.width < 200 || size.height < 150)
+int legend_width(const std::vector<std::string>& labels) {
+  if (labels.size() < 2) return 0;
+  int width = 0, baseline = 0;
+  for (const auto& label : labels)
+    width = std::max(width, cv::getTextSize(label, kFont, kTextScale, 1, &baseline).width);
+  return width + 34;
+}
+
+// The legend sits right of the plot area, where it can never hide data.
+Frame make_frame(cv::Size size, bool log_x, const std::vector<std::string>& legend_labels) {
+  const int legend = legend_width(legend_labels);
+  const int right = legend ? legend + 20 : 24;
+  if (size.width < 200 + right || size.height < 150)
     throw Error("plot: chart size " + std::to_string(size.width) + "x" +
-                std::to_string(size.height) + " is too small; expected at least 200x150");
-  Frame frame{cv::Rect(72, 44, size.width - 72 - 24, size.height - 44 - 58), 0, 1, 0, 1, log_x};
-  return frame;
+                std::to_string(size.height) + " is too small; expected at least " +
+                std::to_string(200 + right) + "x150 with this legend");
+  return Frame{cv::Rect(72, 44, size.width - 72 - right, size.height - 44 - 58), 0, 1, 0, 1, log_x};
 }
 
 std::string format_number(double value, double step) {
@@ -152,17 +163,12 @@ void draw_x_ticks(cv::Mat& image, const Frame& frame) {
   }
 }
 
-// Upper right corner of the plot area, one row per entry with a colour swatch.
 void draw_legend(cv::Mat& image, const Frame& frame, const std::vector<std::string>& labels,
                  const std::vector<cv::Scalar>& colors) {
   if (labels.size() < 2) return;
-  int width = 0, baseline = 0;
-  for (const auto& label : labels)
-    width = std::max(width, cv::getTextSize(label, kFont, kTextScale, 1, &baseline).width);
   constexpr int kRow = 18;
-  cv::Rect box(frame.area.br().x - width - 40, frame.area.y + 6, width + 34,
+  cv::Rect box(frame.area.br().x + 10, frame.area.y, legend_width(labels),
                static_cast<int>(labels.size()) * kRow + 6);
-  cv::rectangle(image, box, kWhite, cv::FILLED);
   cv::rectangle(image, box, kBlack, 1);
   for (size_t i = 0; i < labels.size(); ++i) {
     int y = box.y + 3 + static_cast<int>(i) * kRow + kRow / 2;
@@ -217,7 +223,9 @@ cv::Mat blank(cv::Size size) { return cv::Mat(size, CV_8UC3, kWhite); }
 }  // namespace
 
 cv::Mat xy_chart(const Axes& axes, const std::vector<Series>& series, cv::Size size) {
-  Frame frame = make_frame(size, axes.log_x);
+  std::vector<std::string> labels;
+  for (const Series& s : series) labels.push_back(s.label);
+  Frame frame = make_frame(size, axes.log_x, labels);
   double inf = std::numeric_limits<double>::infinity();
   double x_lo = inf, x_hi = -inf, y_lo = inf, y_hi = -inf;
   for (const Series& s : series) {
@@ -251,17 +259,14 @@ cv::Mat xy_chart(const Axes& axes, const std::vector<Series>& series, cv::Size s
   cv::Mat image = blank(size);
   draw_y_ticks(image, frame);
   draw_x_ticks(image, frame);
-  std::vector<std::string> labels;
   std::vector<cv::Scalar> colors;
-  cv::Mat plot_area = image(frame.area);
   cv::Mat clipped = image.clone();
   for (size_t i = 0; i < series.size(); ++i) {
     colors.push_back(series[i].color.value_or(palette(i)));
-    labels.push_back(series[i].label);
     draw_series(clipped, frame, series[i], colors.back());
   }
   // Data outside a fixed range are cut at the frame instead of spilling over the labels.
-  clipped(frame.area).copyTo(plot_area);
+  clipped(frame.area).copyTo(image(frame.area));
   draw_decorations(image, frame, axes);
   draw_legend(image, frame, labels, colors);
   return image;
@@ -282,7 +287,7 @@ cv::Mat bar_chart(const Axes& axes, const std::vector<std::string>& groups,
     for (double v : values[s])
       if (std::isfinite(v)) y_hi = std::max(y_hi, v);
   }
-  Frame frame = make_frame(size, false);
+  Frame frame = make_frame(size, false, series_labels);
   frame.x0 = 0;
   frame.x1 = std::max<size_t>(1, groups.size());
   frame.y0 = axes.y_min.value_or(0.0);
@@ -317,7 +322,7 @@ cv::Mat histogram_chart(const Axes& axes, const std::vector<double>& counts, dou
                         double step, const std::vector<int>& highlight, cv::Size size) {
   if (!(step > 0)) throw Error("plot: histogram bin step " + std::to_string(step) +
                                "; expected a positive step");
-  Frame frame = make_frame(size, false);
+  Frame frame = make_frame(size, false, {});
   frame.x0 = axes.x_min.value_or(origin);
   frame.x1 = axes.x_max.value_or(origin + step * std::max<size_t>(1, counts.size()));
   double y_hi = 0.0;

@@ -1,0 +1,122 @@
+#include "dataset.hpp"
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "bearnav/error.hpp"
+#include "bearnav/image_io.hpp"
+
+namespace fs = std::filesystem;
+
+namespace bearnav::bench {
+namespace {
+
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> fields;
+  std::string field;
+  std::istringstream in(line);
+  while (std::getline(in, field, ',')) fields.push_back(field);
+  if (!line.empty() && line.back() == ',') fields.emplace_back();
+  for (auto& f : fields)
+    if (!f.empty() && f.back() == '\r') f.pop_back();
+  return fields;
+}
+
+void read_dataset_json(const fs::path& folder, Dataset& dataset) {
+  const fs::path file = folder / "dataset.json";
+  std::ifstream in(file);
+  if (!in) throw Error(file.string() + ": cannot read the file; a dataset folder needs dataset.json");
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(in, nullptr, true, /*ignore_comments=*/true);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw Error(file.string() + ": not valid JSON (" + e.what() + ")");
+  }
+  if (!json.is_object()) throw Error(file.string() + ": expected a JSON object");
+  if (!json.contains("tolerance_px") || !json["tolerance_px"].is_number() ||
+      !(json["tolerance_px"].get<double>() > 0))
+    throw Error(file.string() + ": /tolerance_px: expected a positive number of pixels (35 by "
+                                "the community's convention)");
+  dataset.tolerance_px = json["tolerance_px"].get<double>();
+  dataset.name = json.value("name", folder.filename().string());
+}
+
+}  // namespace
+
+Dataset load_dataset(const fs::path& folder) {
+  if (!fs::is_directory(folder))
+    throw Error(folder.string() + ": not a folder; --dataset expects a folder with dataset.json "
+                                  "and pairs.csv");
+  Dataset dataset;
+  dataset.folder = folder;
+  read_dataset_json(folder, dataset);
+
+  const fs::path csv = folder / "pairs.csv";
+  std::ifstream in(csv);
+  if (!in) throw Error(csv.string() + ": cannot read the file; a dataset folder needs pairs.csv");
+  std::string line;
+  std::getline(in, line);
+  const std::vector<std::string> header = split_csv_line(line);
+  auto column = [&](const std::string& name, bool required) {
+    for (size_t i = 0; i < header.size(); ++i)
+      if (header[i] == name) return static_cast<int>(i);
+    if (required)
+      throw Error(csv.string() + ": line 1: missing column '" + name +
+                  "'; expected at least map,view,shift_px");
+    return -1;
+  };
+  const int map_col = column("map", true), view_col = column("view", true);
+  const int shift_col = column("shift_px", true);
+  const int place_col = column("place", false), map_session_col = column("map_session", false);
+  const int view_session_col = column("view_session", false);
+
+  std::map<std::string, int> image_index;
+  auto image_for = [&](const std::string& relative, int line_number, const char* column_name) {
+    auto [it, inserted] = image_index.emplace(relative, static_cast<int>(dataset.images.size()));
+    if (inserted) {
+      try {
+        dataset.images.push_back(read_gray_image(folder / relative));
+      } catch (const Error& e) {
+        throw Error(csv.string() + ": line " + std::to_string(line_number) + ": column " +
+                    column_name + ": " + e.what());
+      }
+      dataset.image_paths.push_back(relative);
+    }
+    return it->second;
+  };
+
+  for (int line_number = 2; std::getline(in, line); ++line_number) {
+    if (line.empty() || line == "\r") continue;
+    const std::vector<std::string> fields = split_csv_line(line);
+    const auto field = [&](int col) { return col >= 0 && col < static_cast<int>(fields.size())
+                                                 ? fields[col] : std::string("-"); };
+    if (static_cast<int>(fields.size()) != static_cast<int>(header.size()))
+      throw Error(csv.string() + ": line " + std::to_string(line_number) + ": has " +
+                  std::to_string(fields.size()) + " fields; expected " +
+                  std::to_string(header.size()) + " as in the header");
+    ImagePair pair;
+    try {
+      size_t used = 0;
+      pair.shift_px = std::stoi(fields[shift_col], &used);
+      if (used != fields[shift_col].size()) throw std::invalid_argument("trailing text");
+    } catch (const std::exception&) {
+      throw Error(csv.string() + ": line " + std::to_string(line_number) +
+                  ": column shift_px: expected an integer number of pixels, got '" +
+                  fields[shift_col] + "'");
+    }
+    pair.map_image = image_for(fields[map_col], line_number, "map");
+    pair.view_image = image_for(fields[view_col], line_number, "view");
+    if (dataset.images[pair.map_image].rows != dataset.images[pair.view_image].rows)
+      throw Error(csv.string() + ": line " + std::to_string(line_number) +
+                  ": map and view images differ in height; expected images of one camera");
+    pair.place = field(place_col);
+    pair.map_session = field(map_session_col);
+    pair.view_session = field(view_session_col);
+    dataset.pairs.push_back(std::move(pair));
+  }
+  if (dataset.pairs.empty()) throw Error(csv.string() + ": no pairs; expected at least one row");
+  return dataset;
+}
+
+}  // namespace bearnav::bench

@@ -1,0 +1,16 @@
+#pragma once
+#include <filesystem>
+#include <string>
+
+#include "runner.hpp"
+
+namespace bearnav::bench {
+
+// Writes into `out`: pairs.csv (every pair), summary.csv and summary.md (per pipeline, dataset and
+// condition), breakdown.csv (by place and by session pair) and the PNG figures. Returns the
+// Markdown summary so the caller can print it.
+std::string write_report(const std::filesystem::path& out, const BenchConfig& bench,
+                         const std::vector<Dataset>& datasets,
+                         const std::vector<PairResult>& results);
+
+}  // namespace bearnav::bench
