@@ -1,0 +1,104 @@
+// How long a long map takes to load: the repeat loads the whole map before the robot moves.
+#include <algorithm>
+#include <chrono>
+#include <ctime>
+#include <cstring>
+#include <iomanip>
+#include <iostream>
+#include <string>
+
+#include "bearnav/map.hpp"
+#include "bearnav/random.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+bearnav::LocalMap random_local_map(double distance, int features, bearnav::SplitMix64& random) {
+  bearnav::LocalMap local_map;
+  local_map.distance = distance;
+  local_map.odometry_pose = {distance, 0.0, 0.0};
+  local_map.ground_truth = local_map.odometry_pose;
+  for (int i = 0; i < features; ++i)
+    local_map.features.keypoints.emplace_back(
+        cv::Point2f(float(random.next() % 1024), float(random.next() % 384)), 31.f,
+        float(random.next() % 360), float(random.next() % 1000) * 1e-4f, int(random.next() % 8));
+  local_map.features.descriptors.create(features, 32, CV_8U);
+  for (std::size_t i = 0; i < local_map.features.descriptors.total(); i += 8) {
+    const std::uint64_t bits = random.next();
+    std::memcpy(local_map.features.descriptors.data + i, &bits, 8);
+  }
+  local_map.thumbnail = cv::Mat(24, 64, CV_8UC1, cv::Scalar(128));
+  return local_map;
+}
+
+int option(int argc, char** argv, const std::string& name, int fallback) {
+  for (int i = 1; i + 1 < argc; ++i)
+    if (argv[i] == "--" + name) return std::stoi(argv[i + 1]);
+  return fallback;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int maps = option(argc, argv, "maps", 5000);
+  const int features = option(argc, argv, "features", 500);
+  fs::path dir = fs::temp_directory_path() / "bearnav-map-bench";
+  for (int i = 1; i + 1 < argc; ++i)
+    if (std::string(argv[i]) == "--dir") dir = argv[i + 1];
+  fs::remove_all(dir);
+
+  bearnav::MapManifest manifest;
+  manifest.frontend = "orb";
+  manifest.detector = {{"name", "orb"}, {"params", nlohmann::json::object()}};
+  manifest.descriptor = manifest.detector;
+  manifest.descriptor_info = {cv::NORM_HAMMING, CV_8U, 32};
+  manifest.camera = {1024, 384, 1.0};
+  manifest.robot = {{"name", "benchmark"}};
+
+  bearnav::SplitMix64 random(42);
+  const auto write_start = Clock::now();
+  {
+    bearnav::MapWriter writer(dir, manifest);
+    writer.add_profile_entry({0.0, 0.5, 0.0});
+    for (int i = 0; i < maps; ++i) writer.add_local_map(random_local_map(0.2 * i, features, random));
+    writer.finish(0.2 * maps);
+  }
+  const double write_s = seconds_since(write_start);
+
+  constexpr int kRuns = 5;
+  std::vector<double> load_s, load_cpu_s;
+  std::size_t loaded_features = 0;
+  for (int run = 0; run < kRuns; ++run) {
+    const auto start = Clock::now();
+    const std::clock_t cpu_start = std::clock();
+    const bearnav::Map map = bearnav::Map::load(dir);
+    load_s.push_back(seconds_since(start));
+    load_cpu_s.push_back(double(std::clock() - cpu_start) / CLOCKS_PER_SEC);
+    loaded_features = 0;
+    for (const auto& local_map : map.local_maps()) loaded_features += local_map.features.keypoints.size();
+  }
+  std::sort(load_s.begin(), load_s.end());
+  std::sort(load_cpu_s.begin(), load_cpu_s.end());
+  const bearnav::MapSummary summary = bearnav::summarise(dir);
+
+  std::cout << std::fixed << std::setprecision(3) << "map:        " << dir.string() << "\n"
+            << "path:       " << summary.manifest.path_length / 1000.0 << " km, " << maps
+            << " local maps x " << features << " features (" << loaded_features
+            << " loaded)\n"
+            << "size:       " << summary.bytes_on_disk / 1e6 << " MB\n"
+            << "write:      " << write_s << " s (built in memory and written, one commit)\n"
+            << "load:       min " << load_s.front() << " s, median " << load_s[kRuns / 2]
+            << " s, max " << load_s.back() << " s over " << kRuns
+            << " loads (page cache warm), every record's CRC32C checked\n"
+            << "load cpu:   median " << load_cpu_s[kRuns / 2]
+            << " s of CPU time, all threads (wall time grows when other work shares the cores)\n"
+            << "throughput: " << summary.bytes_on_disk / 1e6 / load_s[kRuns / 2] << " MB/s\n";
+  fs::remove_all(dir);
+  return 0;
+}

@@ -1,0 +1,130 @@
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bearnav/export.hpp"
+#include "bearnav/pipeline.hpp"
+#include "bearnav/robot.hpp"
+
+namespace bearnav {
+
+// A taught map is one folder: manifest.json plus profile.bin and local_maps.bin (maps/FORMAT.md).
+inline constexpr int kMapFormatVersion = 1;
+
+// The operator's velocities from `distance` on, until the next entry.
+struct ProfileEntry {
+  double distance = 0.0;
+  double linear = 0.0;
+  double angular = 0.0;
+};
+
+// The features seen at one place of the path, indexed by the travelled distance.
+struct LocalMap {
+  double distance = 0.0;
+  Pose2D odometry_pose;
+  // Where the robot really was, when the backend knew it; for evaluation, never for steering.
+  std::optional<Pose2D> ground_truth;
+  Features features;
+  cv::Mat thumbnail;  // small 8-bit greyscale image for display; may be empty
+};
+
+// What the map was made with. Repeating needs the same descriptor, so it is recorded exactly.
+struct MapManifest {
+  int format_version = kMapFormatVersion;
+  std::string frontend;  // pipeline name, "orb" or "agast+brief"
+  nlohmann::json detector = nlohmann::json::object();    // {"name", "params"}
+  nlohmann::json descriptor = nlohmann::json::object();  // {"name", "params"}
+  DescriptorInfo descriptor_info;
+  CameraInfo camera;
+  nlohmann::json robot = nlohmann::json::object();  // {"name", "params"}
+  double map_spacing = 0.2;
+  double path_length = 0.0;
+  std::string created;  // ISO 8601, UTC
+  // False while teaching and after a teach that was killed: the map then holds what was
+  // committed before, which is still a valid map.
+  bool complete = false;
+};
+
+struct MapWriteOptions {
+  // Each commit flushes the data to the disk before the manifest that makes it visible; tests and
+  // benchmarks that do not need crash safety may turn it off.
+  bool fsync = true;
+};
+
+// Writes a map incrementally. Records are appended to the data files; commit() makes everything
+// added so far part of the map by replacing the manifest atomically (temp file, fsync, rename), so
+// a process killed at any moment leaves the last committed map, never a corrupt one.
+class BEARNAV_API MapWriter {
+ public:
+  // `directory` must not exist or be empty. Commits an empty map at once.
+  MapWriter(const std::filesystem::path& directory, MapManifest manifest,
+            MapWriteOptions options = {});
+  ~MapWriter();
+  MapWriter(const MapWriter&) = delete;
+  MapWriter& operator=(const MapWriter&) = delete;
+
+  void add_profile_entry(const ProfileEntry& entry);
+  // Throws Error when the descriptors do not match the manifest's descriptor.
+  void add_local_map(const LocalMap& local_map);
+  void commit(double path_length);
+  // The last commit; marks the map complete.
+  void finish(double path_length);
+
+  std::size_t profile_entries() const;
+  std::size_t local_maps() const;
+  const std::filesystem::path& directory() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+class BEARNAV_API Map {
+ public:
+  // Checks the format version, the record sizes and every record's CRC32; a problem is an Error
+  // naming the file and the field.
+  static Map load(const std::filesystem::path& directory);
+
+  const MapManifest& manifest() const { return manifest_; }
+  const std::vector<ProfileEntry>& profile() const { return profile_; }
+  const std::vector<LocalMap>& local_maps() const { return local_maps_; }
+  double length() const { return manifest_.path_length; }
+
+  // The entry in force at `distance`: the last one at or before it, else the first.
+  const ProfileEntry& profile_at(double distance) const;
+  // Index of the local map whose distance is closest to `distance`.
+  std::size_t nearest_local_map(double distance) const;
+
+  // Throws Error, naming the map folder, when `pipeline` computes descriptors that cannot be
+  // compared with the map's (another descriptor plugin, type, length or norm).
+  void check_compatible(const FeaturePipeline& pipeline) const;
+
+ private:
+  Map() = default;
+  std::filesystem::path directory_;
+  MapManifest manifest_;
+  std::vector<ProfileEntry> profile_;
+  std::vector<LocalMap> local_maps_;
+};
+
+// What `bearnav map info` prints.
+struct MapSummary {
+  MapManifest manifest;
+  std::size_t local_maps = 0;
+  std::size_t profile_entries = 0;
+  std::size_t min_features = 0;
+  std::size_t max_features = 0;
+  double mean_features = 0.0;
+  std::uintmax_t bytes_on_disk = 0;
+};
+BEARNAV_API MapSummary summarise(const std::filesystem::path& directory);
+
+BEARNAV_API std::string descriptor_type_name(int cv_type);
+BEARNAV_API std::string norm_name(int cv_norm);
+
+}  // namespace bearnav

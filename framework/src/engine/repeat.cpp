@@ -1,0 +1,117 @@
+#include <algorithm>
+#include <cmath>
+
+#include "bearnav/engine.hpp"
+#include "control_clock.hpp"
+
+namespace bearnav {
+namespace {
+
+void check_camera(const Map& map, const CameraInfo& camera) {
+  const CameraInfo& taught = map.manifest().camera;
+  if (taught.width > 0 && (taught.width != camera.width || taught.height != camera.height))
+    throw Error("the map was taught with a " + std::to_string(taught.width) + "x" +
+                std::to_string(taught.height) + " camera image, the robot's camera gives " +
+                std::to_string(camera.width) + "x" + std::to_string(camera.height) +
+                "; feature positions would not correspond");
+  if (!(camera.horizontal_fov_rad > 0.0) || camera.width <= 0)
+    throw Error("the robot backend reports no camera field of view or width; the heading "
+                "correction needs both to turn pixels into radians");
+}
+
+// The heading error the camera sees. A scene shifted right in the view (shift_px > 0) means the
+// robot has turned left of the taught heading, so the bearing that corrects it is negative.
+double bearing_from_shift(double shift_px, const CameraInfo& camera) {
+  return -shift_px * camera.horizontal_fov_rad / camera.width;
+}
+
+}  // namespace
+
+RepeatResult repeat(RobotBackend& robot, const Aligner& aligner, const Map& map,
+                    const RepeatSettings& settings, const TelemetryCallback& on_step,
+                    const std::atomic<bool>* stop) {
+  const bool use_vision = settings.mode != RepeatMode::ProfileOnly;
+  const CameraInfo camera = robot.camera_info();
+  if (use_vision) {
+    map.check_compatible(aligner.pipeline());
+    check_camera(map, camera);
+    if (map.local_maps().empty()) throw Error("the map holds no local maps to steer by");
+  }
+  const double length = map.length();
+  if (!(length > 0.0)) throw Error("the map's path has zero length; nothing to repeat");
+  if (settings.traversals < 1) throw Error("repeat: traversals must be at least 1");
+
+  detail::ControlClock clock(robot, settings.control_period);
+  const double start_distance = robot.odometry().distance;
+  double traversal_start = 0.0;
+  double progress_distance = start_distance;
+  double progress_time = 0.0;
+  RepeatResult result;
+  TelemetryRecord record;
+
+  while (true) {
+    if (stop && stop->load()) {
+      result.interrupted = true;
+      break;
+    }
+    const Odometry odometry = robot.odometry();
+    if (odometry.distance > progress_distance + 1e-3) {
+      progress_distance = odometry.distance;
+      progress_time = clock.elapsed();
+    } else if (clock.elapsed() - progress_time > settings.stall_timeout) {
+      result.stalled = true;
+      break;
+    }
+    double distance = odometry.distance - start_distance - traversal_start;
+    // The overshoot past the end carries over into the next traversal, as in the original.
+    while (distance >= length && record.traversal < settings.traversals) {
+      result.loops.push_back({record.traversal, clock.elapsed(), odometry.pose, robot.ground_truth()});
+      ++record.traversal;
+      traversal_start += length;
+      distance -= length;
+    }
+    if (record.traversal >= settings.traversals) break;
+
+    const ProfileEntry& profile = map.profile_at(distance);
+    record.time = clock.elapsed();
+    record.distance = distance;
+    record.odometry = odometry.pose;
+    record.ground_truth = robot.ground_truth();
+    record.map_index = use_vision ? map.nearest_local_map(distance) : 0;
+    record.features = record.matches = record.votes = 0;
+    record.conclusive = false;
+    record.shift_px = record.bearing_rad = record.correction = 0.0;
+
+    if (use_vision) {
+      const cv::Mat image = robot.camera_image();
+      if (!image.empty()) {
+        const Features view = aligner.pipeline().extract(image);
+        const AlignResult aligned = aligner.align(map.local_maps()[record.map_index].features,
+                                                  view, cv::Size(camera.width, camera.height));
+        record.features = static_cast<int>(view.keypoints.size());
+        record.matches = static_cast<int>(aligned.matches.size());
+        record.votes = aligned.vote.support;
+        record.conclusive = aligned.vote.conclusive;
+        if (aligned.vote.conclusive) {
+          record.shift_px = aligned.vote.shift_px;
+          record.bearing_rad = bearing_from_shift(aligned.vote.shift_px, camera);
+          record.correction = std::clamp(settings.gain * record.bearing_rad,
+                                         -settings.max_correction, settings.max_correction);
+        }
+      }
+    }
+
+    if (settings.mode == RepeatMode::VisionOnly)
+      record.command = {settings.vision_only_speed, record.correction};
+    else
+      record.command = {profile.linear, profile.angular + record.correction};
+    robot.command_velocity(record.command);
+    if (on_step) on_step(record);
+    clock.step();
+  }
+  robot.command_velocity({});
+  result.duration = clock.elapsed();
+  return result;
+}
+
+}  // namespace bearnav

@@ -1,0 +1,84 @@
+#include "bearnav/engine.hpp"
+
+namespace bearnav {
+namespace {
+
+const std::vector<std::pair<RepeatMode, std::string>>& mode_names() {
+  static const std::vector<std::pair<RepeatMode, std::string>> names = {
+      {RepeatMode::ProfileAndVision, "profile+vision"},
+      {RepeatMode::ProfileOnly, "profile"},
+      {RepeatMode::VisionOnly, "vision"}};
+  return names;
+}
+
+std::vector<std::string> mode_choices() {
+  std::vector<std::string> choices;
+  for (const auto& [mode, name] : mode_names()) choices.push_back(name);
+  return choices;
+}
+
+}  // namespace
+
+RepeatMode parse_repeat_mode(const std::string& text) {
+  std::string list;
+  for (const auto& [mode, name] : mode_names()) {
+    if (name == text) return mode;
+    list += (list.empty() ? "" : ", ") + name;
+  }
+  throw Error("repeat mode \"" + text + "\": expected one of " + list);
+}
+
+std::string to_string(RepeatMode mode) {
+  for (const auto& [known, name] : mode_names())
+    if (known == mode) return name;
+  return "unknown";
+}
+
+TeachSettings teach_settings(const Config& config) {
+  return config.annotate([&] {
+    const Params teach = config.section("/teach");
+    const Params map = config.section("/map");
+    TeachSettings settings;
+    settings.map_spacing = teach.positive_number("map_spacing");
+    settings.control_period = teach.positive_number("control_period");
+    settings.max_duration = teach.positive_number("max_duration");
+    settings.thumbnail_width = map.integer_in("thumbnail_width", 0, 1024);
+    settings.write.fsync = map.boolean("fsync");
+    return settings;
+  });
+}
+
+RepeatSettings repeat_settings(const Config& config) {
+  return config.annotate([&] {
+    const Params repeat = config.section("/repeat");
+    RepeatSettings settings;
+    settings.mode = parse_repeat_mode(repeat.one_of("mode", mode_choices()));
+    settings.gain = repeat.non_negative_number("gain");
+    settings.max_correction = repeat.positive_number("max_correction");
+    settings.traversals = repeat.integer_in("traversals", 1, 1000000);
+    settings.control_period = repeat.positive_number("control_period");
+    settings.vision_only_speed = repeat.positive_number("vision_only_speed");
+    settings.stall_timeout = repeat.positive_number("stall_timeout");
+    return settings;
+  });
+}
+
+std::shared_ptr<RobotBackend> make_robot(const Config& config, const PluginRegistry& registry) {
+  return make_plugin_as<RobotBackend>(config, registry, "/robot", PluginKind::Robot);
+}
+
+MapManifest describe_map(const Config& config, const FeaturePipeline& pipeline,
+                         const RobotBackend& robot, const TeachSettings& settings) {
+  MapManifest manifest;
+  const nlohmann::json& json = config.json();
+  manifest.frontend = pipeline.name();
+  manifest.detector = json.at("feature").at("detector");
+  manifest.descriptor = json.at("feature").at("descriptor");
+  manifest.descriptor_info = pipeline.descriptor_info();
+  manifest.camera = robot.camera_info();
+  manifest.robot = json.at("robot");
+  manifest.map_spacing = settings.map_spacing;
+  return manifest;
+}
+
+}  // namespace bearnav

@@ -1,0 +1,233 @@
+#include "bearnav/map.hpp"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <thread>
+
+#include "crc32.hpp"
+#include "map_records.hpp"
+
+namespace bearnav {
+namespace {
+
+std::string hex32(std::uint32_t value) {
+  char text[16];
+  std::snprintf(text, sizeof text, "0x%08x", value);
+  return text;
+}
+
+// The committed part of a data file, mapped read-only: a 1 km map is some 150 MB, and copying
+// it into a buffer first would cost as much as checking it.
+class CommittedBytes {
+ public:
+  CommittedBytes(const std::filesystem::path& file, const detail::CommittedFile& committed,
+                 const char* name) {
+    const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw Error(file.string() + ": cannot open: " + std::strerror(errno));
+    struct stat info {};
+    ::fstat(fd, &info);
+    const auto actual = static_cast<std::uint64_t>(info.st_size);
+    if (actual < committed.bytes) {
+      ::close(fd);
+      throw Error(file.string() + ": truncated: manifest.json /files/" + name + "/bytes commits " +
+                  std::to_string(committed.bytes) + " bytes, the file has " +
+                  std::to_string(actual));
+    }
+    size_ = static_cast<std::size_t>(committed.bytes);
+    void* mapped = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+    ::close(fd);
+    if (mapped == MAP_FAILED) throw Error(file.string() + ": cannot map: " + std::strerror(errno));
+    data_ = static_cast<const unsigned char*>(mapped);
+  }
+  ~CommittedBytes() { ::munmap(const_cast<unsigned char*>(data_), size_); }
+  CommittedBytes(const CommittedBytes&) = delete;
+  CommittedBytes& operator=(const CommittedBytes&) = delete;
+  const unsigned char* data() const { return data_; }
+  std::size_t size() const { return size_; }
+
+ private:
+  const unsigned char* data_ = nullptr;
+  std::size_t size_ = 0;
+};
+
+struct RecordSpan {
+  std::size_t offset = 0;  // of the payload
+  std::uint32_t size = 0;
+  std::uint32_t crc = 0;
+};
+
+// Checks the file header and the frame of every committed record. Bytes after the committed end
+// (a record a killed teach was writing) are not read.
+std::vector<RecordSpan> frame_records(const CommittedBytes& bytes,
+                                      const std::filesystem::path& file,
+                                      const detail::CommittedFile& committed, const char* name,
+                                      const char* magic) {
+  const unsigned char* data = bytes.data();
+  if (bytes.size() < detail::kFileHeaderBytes || std::memcmp(data, magic, 8) != 0)
+    throw Error(file.string() + ": field magic: expected \"" + magic + "\"; not a map data file");
+  std::uint32_t version = 0;
+  std::memcpy(&version, data + 8, 4);
+  if (version != static_cast<std::uint32_t>(kMapFormatVersion))
+    throw Error(file.string() + ": field version: " + std::to_string(version) + ", expected " +
+                std::to_string(kMapFormatVersion));
+  std::vector<RecordSpan> spans(committed.records);
+  std::size_t offset = detail::kFileHeaderBytes;
+  for (std::size_t i = 0; i < spans.size(); ++i) {
+    if (bytes.size() - offset < detail::kRecordHeaderBytes)
+      throw Error(file.string() + ": record " + std::to_string(i) + " (byte " +
+                  std::to_string(offset) + "): field header: runs past the committed end of the " +
+                  "file (" + std::to_string(bytes.size()) + " bytes)");
+    RecordSpan& span = spans[i];
+    std::memcpy(&span.size, data + offset, 4);
+    std::memcpy(&span.crc, data + offset + 4, 4);
+    span.offset = offset + detail::kRecordHeaderBytes;
+    if (bytes.size() - span.offset < span.size)
+      throw Error(file.string() + ": record " + std::to_string(i) + " (byte " +
+                  std::to_string(offset) + "): field payload_size: " + std::to_string(span.size) +
+                  " bytes run past the committed end of the file (" +
+                  std::to_string(bytes.size()) + " bytes)");
+    offset = span.offset + span.size;
+  }
+  if (offset != bytes.size())
+    throw Error(file.string() + ": manifest.json /files/" + name + " commits " +
+                std::to_string(committed.records) + " records in " + std::to_string(bytes.size()) +
+                " bytes, but they end at byte " + std::to_string(offset));
+  return spans;
+}
+
+// Checks every record's CRC32 and decodes it, on all cores: the records are independent. The
+// error reported is that of the first bad record, as a sequential reader would report it.
+template <class Record, class Decode>
+std::vector<Record> read_records(const std::filesystem::path& file,
+                                 const detail::CommittedFile& committed, const char* name,
+                                 const char* magic, Decode&& decode) {
+  const CommittedBytes bytes(file, committed, name);
+  const std::vector<RecordSpan> spans = frame_records(bytes, file, committed, name, magic);
+  std::vector<Record> records(spans.size());
+  const std::size_t workers = std::clamp<std::size_t>(
+      std::thread::hardware_concurrency(), 1, std::max<std::size_t>(1, spans.size() / 64));
+  std::vector<std::pair<std::size_t, std::string>> failures(workers, {SIZE_MAX, ""});
+  auto work = [&](std::size_t worker) {
+    const std::size_t begin = spans.size() * worker / workers;
+    const std::size_t end = spans.size() * (worker + 1) / workers;
+    for (std::size_t i = begin; i < end; ++i) {
+      const RecordSpan& span = spans[i];
+      const std::string where = file.string() + ": record " + std::to_string(i) + " (byte " +
+                                std::to_string(span.offset - detail::kRecordHeaderBytes) + ")";
+      try {
+        const std::uint32_t actual = detail::crc32c(bytes.data() + span.offset, span.size);
+        if (actual != span.crc)
+          throw Error(where + ": field crc32c: stored " + hex32(span.crc) + ", computed " +
+                      hex32(actual) + "; the record is corrupt");
+        detail::ByteReader reader(bytes.data() + span.offset, span.size, where);
+        records[i] = decode(reader);
+      } catch (const Error& e) {
+        failures[worker] = {i, e.what()};
+        return;
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  for (std::size_t worker = 1; worker < workers; ++worker) threads.emplace_back(work, worker);
+  work(0);
+  for (auto& thread : threads) thread.join();
+  const auto first = std::min_element(failures.begin(), failures.end());
+  if (first->first != SIZE_MAX) throw Error(first->second);
+  return records;
+}
+
+template <class Record>
+void check_increasing(const std::vector<Record>& records, const std::filesystem::path& file,
+                      const char* what) {
+  for (std::size_t i = 1; i < records.size(); ++i)
+    if (records[i].distance < records[i - 1].distance)
+      throw Error(file.string() + ": record " + std::to_string(i) + ": field distance: " +
+                  std::to_string(records[i].distance) + " m is before the previous " + what);
+}
+
+std::string describe(const std::string& name, const DescriptorInfo& info) {
+  return "\"" + name + "\" (" + descriptor_type_name(info.type) + " x " +
+         std::to_string(info.length) + ", " + norm_name(info.norm) + ")";
+}
+
+}  // namespace
+
+Map Map::load(const std::filesystem::path& directory) {
+  const detail::ManifestContents contents = detail::read_manifest(directory);
+  Map map;
+  map.directory_ = directory;
+  map.manifest_ = contents.manifest;
+  const std::filesystem::path profile_file = directory / detail::kProfileFile;
+  map.profile_ = read_records<ProfileEntry>(
+      profile_file, contents.profile, detail::kProfileFile, detail::kProfileMagic,
+      [](detail::ByteReader& reader) { return detail::decode_profile_entry(reader); });
+  check_increasing(map.profile_, profile_file, "entry");
+  const std::filesystem::path local_maps_file = directory / detail::kLocalMapsFile;
+  const DescriptorInfo descriptor = map.manifest_.descriptor_info;
+  map.local_maps_ = read_records<LocalMap>(
+      local_maps_file, contents.local_maps, detail::kLocalMapsFile, detail::kLocalMapsMagic,
+      [&](detail::ByteReader& reader) { return detail::decode_local_map(reader, descriptor); });
+  check_increasing(map.local_maps_, local_maps_file, "local map");
+  return map;
+}
+
+const ProfileEntry& Map::profile_at(double distance) const {
+  if (profile_.empty()) throw Error(directory_.string() + ": the map has no path profile");
+  auto after = std::upper_bound(profile_.begin(), profile_.end(), distance,
+                                [](double d, const ProfileEntry& e) { return d < e.distance; });
+  return after == profile_.begin() ? profile_.front() : *std::prev(after);
+}
+
+std::size_t Map::nearest_local_map(double distance) const {
+  if (local_maps_.empty()) throw Error(directory_.string() + ": the map has no local maps");
+  auto next = std::lower_bound(local_maps_.begin(), local_maps_.end(), distance,
+                               [](const LocalMap& m, double d) { return m.distance < d; });
+  if (next == local_maps_.end()) return local_maps_.size() - 1;
+  if (next == local_maps_.begin()) return 0;
+  auto previous = std::prev(next);
+  const bool previous_closer = distance - previous->distance <= next->distance - distance;
+  return static_cast<std::size_t>((previous_closer ? previous : next) - local_maps_.begin());
+}
+
+void Map::check_compatible(const FeaturePipeline& pipeline) const {
+  const std::string map_descriptor = manifest_.descriptor.value("name", std::string());
+  const DescriptorInfo wanted = manifest_.descriptor_info;
+  const DescriptorInfo have = pipeline.descriptor_info();
+  if (map_descriptor == pipeline.descriptor_name() && wanted.type == have.type &&
+      wanted.length == have.length && wanted.norm == have.norm)
+    return;
+  throw Error(directory_.string() + ": the map was taught with frontend \"" + manifest_.frontend +
+              "\", descriptor " + describe(map_descriptor, wanted) +
+              ", but the configured frontend \"" + pipeline.name() + "\" computes " +
+              describe(pipeline.descriptor_name(), have) +
+              "; repeat with the frontend the map was taught with");
+}
+
+MapSummary summarise(const std::filesystem::path& directory) {
+  const Map map = Map::load(directory);
+  MapSummary summary;
+  summary.manifest = map.manifest();
+  summary.local_maps = map.local_maps().size();
+  summary.profile_entries = map.profile().size();
+  std::size_t total = 0;
+  summary.min_features = map.local_maps().empty() ? 0 : SIZE_MAX;
+  for (const LocalMap& local_map : map.local_maps()) {
+    const std::size_t n = local_map.features.keypoints.size();
+    summary.min_features = std::min(summary.min_features, n);
+    summary.max_features = std::max(summary.max_features, n);
+    total += n;
+  }
+  if (!map.local_maps().empty()) summary.mean_features = double(total) / map.local_maps().size();
+  for (const auto& entry : std::filesystem::directory_iterator(directory))
+    if (entry.is_regular_file()) summary.bytes_on_disk += entry.file_size();
+  return summary;
+}
+
+}  // namespace bearnav

@@ -1,0 +1,87 @@
+#pragma once
+// The byte layout of the map files, shared by the writer and the loader (spec: maps/FORMAT.md).
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "bearnav/error.hpp"
+#include "bearnav/map.hpp"
+
+namespace bearnav::detail {
+
+// The format is little-endian; records are copied with memcpy, which needs a little-endian host.
+static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "map format I/O assumes little-endian");
+
+inline constexpr const char* kManifestFile = "manifest.json";
+inline constexpr const char* kProfileFile = "profile.bin";
+inline constexpr const char* kLocalMapsFile = "local_maps.bin";
+inline constexpr const char kProfileMagic[9] = "BNPROFIL";
+inline constexpr const char kLocalMapsMagic[9] = "BNLOCMAP";
+inline constexpr std::size_t kFileHeaderBytes = 16;   // magic[8], u32 version, u32 reserved
+inline constexpr std::size_t kRecordHeaderBytes = 8;  // u32 payload bytes, u32 CRC32 of payload
+
+std::string file_header(const char* magic);
+
+class ByteWriter {
+ public:
+  explicit ByteWriter(std::string& out) : out_(out) {}
+  template <class T>
+  void put(T value) {
+    put_bytes(&value, sizeof(T));
+  }
+  void put_bytes(const void* data, std::size_t size) {
+    out_.append(static_cast<const char*>(data), size);
+  }
+
+ private:
+  std::string& out_;
+};
+
+// Reads one record's payload; running past its end is an Error naming file, record and field.
+class ByteReader {
+ public:
+  ByteReader(const unsigned char* data, std::size_t size, std::string where)
+      : data_(data), size_(size), where_(std::move(where)) {}
+  template <class T>
+  T get(const char* field) {
+    T value;
+    std::memcpy(&value, take(sizeof(T), field), sizeof(T));
+    return value;
+  }
+  const unsigned char* take(std::size_t size, const char* field);
+  std::size_t remaining() const { return size_ - offset_; }
+  const std::string& where() const { return where_; }
+
+ private:
+  const unsigned char* data_;
+  std::size_t size_;
+  std::size_t offset_ = 0;
+  std::string where_;
+};
+
+// Header and payload of one record, ready to append.
+std::string frame_record(const std::string& payload);
+std::string encode_profile_entry(const ProfileEntry& entry);
+// Writes `descriptor` as the record's descriptor type; the caller has checked that they agree.
+std::string encode_local_map(const LocalMap& local_map, const DescriptorInfo& descriptor);
+ProfileEntry decode_profile_entry(ByteReader& reader);
+LocalMap decode_local_map(ByteReader& reader, const DescriptorInfo& expected);
+
+// How much of a data file the manifest has made part of the map.
+struct CommittedFile {
+  std::size_t records = 0;
+  std::uint64_t bytes = kFileHeaderBytes;
+};
+
+struct ManifestContents {
+  MapManifest manifest;
+  CommittedFile profile;
+  CommittedFile local_maps;
+};
+
+nlohmann::json manifest_to_json(const ManifestContents& contents);
+ManifestContents read_manifest(const std::filesystem::path& directory);
+
+}  // namespace bearnav::detail

@@ -1,0 +1,182 @@
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+
+#include "bearnav/map.hpp"
+#include "map_records.hpp"
+
+namespace bearnav {
+namespace {
+
+[[noreturn]] void fail_io(const std::filesystem::path& file, const std::string& what) {
+  throw Error(file.string() + ": " + what + ": " + std::strerror(errno));
+}
+
+// An append-only data file that knows how much of it has been handed to the kernel.
+class AppendFile {
+ public:
+  AppendFile(std::filesystem::path path, const std::string& header) : path_(std::move(path)) {
+    fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (fd_ < 0) fail_io(path_, "cannot create");
+    append(header);
+  }
+  ~AppendFile() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  AppendFile(const AppendFile&) = delete;
+  AppendFile& operator=(const AppendFile&) = delete;
+
+  void append(const std::string& bytes) {
+    std::size_t done = 0;
+    while (done < bytes.size()) {
+      const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) fail_io(path_, "write failed");
+      done += static_cast<std::size_t>(n);
+    }
+    bytes_ += bytes.size();
+  }
+  void sync() {
+    if (::fsync(fd_) != 0) fail_io(path_, "fsync failed");
+  }
+  std::uint64_t bytes() const { return bytes_; }
+
+ private:
+  std::filesystem::path path_;
+  int fd_ = -1;
+  std::uint64_t bytes_ = 0;
+};
+
+void sync_directory(const std::filesystem::path& directory) {
+  const int fd = ::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) fail_io(directory, "cannot open to sync");
+  const int rc = ::fsync(fd);
+  ::close(fd);
+  if (rc != 0) fail_io(directory, "fsync failed");
+}
+
+void write_file_atomically(const std::filesystem::path& file, const std::string& text, bool sync) {
+  const std::filesystem::path temp = file.string() + ".tmp";
+  {
+    const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) fail_io(temp, "cannot create");
+    std::size_t done = 0;
+    while (done < text.size()) {
+      const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) {
+        ::close(fd);
+        fail_io(temp, "write failed");
+      }
+      done += static_cast<std::size_t>(n);
+    }
+    if (sync && ::fsync(fd) != 0) {
+      ::close(fd);
+      fail_io(temp, "fsync failed");
+    }
+    ::close(fd);
+  }
+  if (::rename(temp.c_str(), file.c_str()) != 0) fail_io(file, "cannot replace");
+  if (sync) sync_directory(file.parent_path());
+}
+
+std::string utc_now_iso8601() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  ::gmtime_r(&now, &utc);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return text;
+}
+
+std::filesystem::path prepare_directory(const std::filesystem::path& directory) {
+  std::error_code error;
+  if (std::filesystem::exists(directory, error)) {
+    if (!std::filesystem::is_directory(directory) || !std::filesystem::is_empty(directory))
+      throw Error(directory.string() +
+                  ": already exists and is not an empty folder; a map is never written over "
+                  "another, so choose a new --map folder or remove this one");
+  } else if (!std::filesystem::create_directories(directory, error) || error) {
+    throw Error(directory.string() + ": cannot create the map folder: " + error.message());
+  }
+  return directory;
+}
+
+}  // namespace
+
+struct MapWriter::Impl {
+  Impl(const std::filesystem::path& dir, MapManifest m, MapWriteOptions o)
+      : directory(prepare_directory(dir)),
+        options(o),
+        profile(directory / detail::kProfileFile, detail::file_header(detail::kProfileMagic)),
+        local_maps(directory / detail::kLocalMapsFile,
+                   detail::file_header(detail::kLocalMapsMagic)) {
+    contents.manifest = std::move(m);
+    contents.manifest.format_version = kMapFormatVersion;
+    contents.manifest.complete = false;
+    if (contents.manifest.created.empty()) contents.manifest.created = utc_now_iso8601();
+  }
+
+  void commit(double path_length, bool complete) {
+    if (options.fsync) {
+      profile.sync();
+      local_maps.sync();
+    }
+    contents.manifest.path_length = path_length;
+    contents.manifest.complete = complete;
+    contents.profile = {profile_records, profile.bytes()};
+    contents.local_maps = {local_map_records, local_maps.bytes()};
+    write_file_atomically(directory / detail::kManifestFile,
+                          detail::manifest_to_json(contents).dump(2) + "\n", options.fsync);
+  }
+
+  std::filesystem::path directory;
+  MapWriteOptions options;
+  detail::ManifestContents contents;
+  AppendFile profile;
+  AppendFile local_maps;
+  std::size_t profile_records = 0;
+  std::size_t local_map_records = 0;
+};
+
+MapWriter::MapWriter(const std::filesystem::path& directory, MapManifest manifest,
+                     MapWriteOptions options)
+    : impl_(std::make_unique<Impl>(directory, std::move(manifest), options)) {
+  impl_->commit(0.0, false);
+}
+
+MapWriter::~MapWriter() = default;
+
+void MapWriter::add_profile_entry(const ProfileEntry& entry) {
+  impl_->profile.append(detail::frame_record(detail::encode_profile_entry(entry)));
+  ++impl_->profile_records;
+}
+
+void MapWriter::add_local_map(const LocalMap& local_map) {
+  const DescriptorInfo& expected = impl_->contents.manifest.descriptor_info;
+  const cv::Mat& d = local_map.features.descriptors;
+  const bool fits = d.empty() || (d.depth() == expected.type && d.channels() == 1 &&
+                                  d.cols == expected.length);
+  if (!fits || local_map.features.keypoints.size() != static_cast<std::size_t>(d.rows))
+    throw Error(impl_->directory.string() + ": local map at " +
+                std::to_string(local_map.distance) + " m: " +
+                std::to_string(local_map.features.keypoints.size()) + " keypoints with " +
+                std::to_string(d.rows) + " descriptors of " + descriptor_type_name(d.depth()) +
+                " x " + std::to_string(d.cols) + ", but the map holds " +
+                descriptor_type_name(expected.type) + " x " + std::to_string(expected.length));
+  if (!local_map.thumbnail.empty() && local_map.thumbnail.type() != CV_8UC1)
+    throw Error(impl_->directory.string() + ": a local map thumbnail must be 8-bit greyscale");
+  impl_->local_maps.append(detail::frame_record(detail::encode_local_map(local_map, expected)));
+  ++impl_->local_map_records;
+}
+
+void MapWriter::commit(double path_length) { impl_->commit(path_length, false); }
+void MapWriter::finish(double path_length) { impl_->commit(path_length, true); }
+std::size_t MapWriter::profile_entries() const { return impl_->profile_records; }
+std::size_t MapWriter::local_maps() const { return impl_->local_map_records; }
+const std::filesystem::path& MapWriter::directory() const { return impl_->directory; }
+
+}  // namespace bearnav

@@ -1,0 +1,137 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "bearnav/engine.hpp"
+#include "fake_robot.hpp"
+#include "test_support.hpp"
+
+namespace bearnav {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::vector<test::FakeRobot::Segment> kStraight = {{0.2, 0.0, 2.0}};
+
+// A map of the fake robot's straight path, taught with the config's frontend.
+Map teach_straight(const fs::path& dir, const Config& config) {
+  test::FakeRobot robot(kStraight);
+  const auto pipeline = make_pipeline(config, test::build_registry());
+  TeachSettings settings;
+  settings.write.fsync = false;
+  {
+    MapWriter writer(dir, describe_map(config, *pipeline, robot, settings), settings.write);
+    teach(robot, *pipeline, writer, settings);
+  }
+  return Map::load(dir);
+}
+
+struct RepeatRun {
+  RepeatResult result;
+  std::vector<TelemetryRecord> steps;
+  Pose2D end;
+};
+
+RepeatRun repeat_from(const Map& map, const Pose2D& start, RepeatMode mode, int traversals = 1) {
+  test::FakeRobot robot(kStraight, start);
+  const Aligner aligner = make_aligner(Config::builtin_default(), test::build_registry());
+  RepeatSettings settings;
+  settings.mode = mode;
+  settings.traversals = traversals;
+  RepeatRun run;
+  run.result = repeat(robot, aligner, map, settings,
+                      [&](const TelemetryRecord& step) { run.steps.push_back(step); });
+  run.end = *robot.ground_truth();
+  return run;
+}
+
+TEST(Repeat, VisionTurnsARobotThatIsTurnedLeftBackToTheRight) {
+  test::TempDir temp;
+  const Map map = teach_straight(temp.path() / "map", Config::builtin_default());
+  const RepeatRun run = repeat_from(map, {0.0, 0.0, 0.15}, RepeatMode::ProfileAndVision);
+  ASSERT_FALSE(run.steps.empty());
+  const TelemetryRecord& first = run.steps.front();
+  ASSERT_TRUE(first.conclusive);
+  // 0.15 rad to the left shows the scene 0.15 * 320 / 0.8 = 60 px to the right.
+  EXPECT_NEAR(first.shift_px, 60.0, 4.0);
+  EXPECT_NEAR(first.bearing_rad, -0.15, 0.01);
+  EXPECT_LT(first.correction, 0.0);
+  EXPECT_NEAR(run.end.theta, 0.0, 0.02);
+}
+
+TEST(Repeat, ProfileOnlyKeepsTheHeadingError) {
+  test::TempDir temp;
+  const Map map = teach_straight(temp.path() / "map", Config::builtin_default());
+  const RepeatRun run = repeat_from(map, {0.0, 0.0, 0.15}, RepeatMode::ProfileOnly);
+  EXPECT_NEAR(run.end.theta, 0.15, 1e-9);
+  EXPECT_EQ(run.steps.front().matches, 0);
+}
+
+TEST(Repeat, VisionOnlyDrivesAtConstantSpeedWithoutTheProfileTurn) {
+  test::TempDir temp;
+  const Map map = teach_straight(temp.path() / "map", Config::builtin_default());
+  const RepeatRun run = repeat_from(map, {0.0, 0.0, 0.0}, RepeatMode::VisionOnly);
+  for (const TelemetryRecord& step : run.steps) EXPECT_EQ(step.command.linear, 0.3);
+}
+
+TEST(Repeat, TraversalsLoopThePathCarryingTheOvershootOver) {
+  test::TempDir temp;
+  const Map map = teach_straight(temp.path() / "map", Config::builtin_default());
+  const RepeatRun run = repeat_from(map, {}, RepeatMode::ProfileOnly, 3);
+  ASSERT_EQ(run.result.loops.size(), 3u);
+  EXPECT_EQ(run.steps.back().traversal, 2);
+  // The robot drove three path lengths in all, to within one control step.
+  EXPECT_NEAR(run.end.x, 3 * map.length(), 0.021);
+  for (const TelemetryRecord& step : run.steps) EXPECT_LT(step.distance, map.length());
+}
+
+TEST(Repeat, RefusesAMapTaughtWithAnotherDescriptor) {
+  test::TempDir temp;
+  const Map map = teach_straight(temp.path() / "map", Config::builtin_default());
+  const Config brief = Config::from_json(
+      {{"feature", {{"detector", "agast"}, {"descriptor", "brief"}}}}, "test config");
+  const Aligner aligner = make_aligner(brief, test::build_registry());
+  test::FakeRobot robot(kStraight);
+  try {
+    repeat(robot, aligner, map, RepeatSettings{});
+    FAIL() << "a map of ORB descriptors was repeated with BRIEF";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find((temp.path() / "map").string()), std::string::npos) << message;
+    EXPECT_NE(message.find("\"orb\""), std::string::npos) << message;
+    EXPECT_NE(message.find("\"brief\""), std::string::npos) << message;
+  }
+}
+
+TEST(Telemetry, WritesCsvAndJsonLines) {
+  test::TempDir temp;
+  TelemetryRecord record;
+  record.distance = 1.5;
+  record.shift_px = -3.25;
+  record.ground_truth = Pose2D{1.0, 2.0, 0.5};
+  {
+    TelemetryWriter csv(temp.path() / "t.csv");
+    TelemetryWriter jsonl(temp.path() / "t.jsonl");
+    for (auto* writer : {&csv, &jsonl}) {
+      writer->write(record);
+      record.ground_truth.reset();
+      writer->write(record);
+      record.ground_truth = Pose2D{1.0, 2.0, 0.5};
+    }
+  }
+  std::ifstream csv(temp.path() / "t.csv");
+  std::string header, row;
+  std::getline(csv, header);
+  std::getline(csv, row);
+  EXPECT_EQ(std::count(header.begin(), header.end(), ','), std::count(row.begin(), row.end(), ','));
+  EXPECT_NE(row.find("-3.25"), std::string::npos);
+  std::ifstream jsonl(temp.path() / "t.jsonl");
+  std::string first, second;
+  std::getline(jsonl, first);
+  std::getline(jsonl, second);
+  EXPECT_EQ(nlohmann::json::parse(first).at("ground_truth").at("y"), 2.0);
+  EXPECT_FALSE(nlohmann::json::parse(second).contains("ground_truth"));
+}
+
+}  // namespace
+}  // namespace bearnav

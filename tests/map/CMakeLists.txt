@@ -1,0 +1,1 @@
+bearnav_add_test(NAME map_test SOURCES map_test.cpp)
