@@ -17,7 +17,10 @@ const char* const kDefaultConfig = R"json({
     "detector": {"name": "orb", "params": {}},
     "descriptor": {"name": "orb", "params": {}}
   },
-  "matching": {"ratio": 0.7, "cross_check": false},
+  // No ratio test: under seasonal change a true match's second neighbour is nearly as close
+  // (foliage, snow, facades), so Lowe's 0.7 discarded ~85% of true matches on the shared sets
+  // and left half the pairs inconclusive; the histogram tolerates the extra false matches.
+  "matching": {"ratio": 1.0, "cross_check": false},
   "voting": {"name": "histogram", "params": {}},
   // the robot backend plugin that teach and repeat drive
   "robot": {"name": "sim", "params": {}},

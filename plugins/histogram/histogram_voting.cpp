@@ -89,8 +89,9 @@ bearnav::Plugin* create(const nlohmann::json& params) {
   return new HistogramVoting(bearnav::Params(params));
 }
 
-// Defaults of the original system: 20 px bins, 50 px vertical limit, inliers within 1.5 bins of
-// the winner, 3 inliers to steer.
+// Defaults of the original system (20 px bins, inliers within 1.5 bins of the winner, 3 inliers to
+// steer) with its later 100 px vertical limit: camera tilt differs between sessions, and 50 px
+// rejected true matches on the shared seasonal sets.
 const bearnav::PluginDescriptor descriptor{
     bearnav::kPluginAbiVersion,
     "histogram",
@@ -100,7 +101,7 @@ const bearnav::PluginDescriptor descriptor{
     R"({
       "bin_width": 20,            // px per histogram bin
       "max_shift_px": 0,          // largest |shift| considered, px; 0 = the image width
-      "max_vertical_px": 50,      // matches displaced more than this vertically do not vote
+      "max_vertical_px": 100,     // matches displaced more than this vertically do not vote
       "inlier_window_bins": 1.5,  // matches this many bins around the winner are inliers
       "min_support": 3            // fewer inliers than this is inconclusive
     })",

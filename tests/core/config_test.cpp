@@ -31,7 +31,8 @@ TEST(Config, DefaultsNameTheShippedPipeline) {
   const Config config = Config::builtin_default();
   EXPECT_EQ(config.plugin("/feature/detector").name, "orb");
   EXPECT_EQ(config.plugin("/voting").name, "histogram");
-  EXPECT_DOUBLE_EQ(make_matching(config).ratio, 0.7);
+  EXPECT_DOUBLE_EQ(make_matching(config).ratio, 1.0);
+  EXPECT_FALSE(make_matching(config).cross_check);
 }
 
 TEST(Config, CommentsAndShortPluginNamesAreAccepted) {
