@@ -55,16 +55,19 @@ std::set<std::string> external_command_names() {
   return names;
 }
 
+std::string padded(const std::string& name) {
+  constexpr size_t kColumn = 16;
+  return "  " + name + std::string(name.size() < kColumn ? kColumn - name.size() : 1, ' ');
+}
+
 void print_usage() {
   std::cout << "usage: bearnav <command> [arguments] [--help]\n\n"
                "bearnav: visual teach and repeat navigation (BearNav, Krajnik et al.)\n\ncommands:\n";
   for (const auto& [name, command] : command_table())
-    std::cout << "  " << name << std::string(std::max<size_t>(2, 12 - name.size()), ' ')
-              << command.summary << "\n";
+    std::cout << padded(name) << command.summary << "\n";
   for (const auto& name : external_command_names())
     if (!command_table().count(name))
-      std::cout << "  " << name << std::string(std::max<size_t>(2, 12 - name.size()), ' ')
-                << "(runs " << kExternalPrefix << name << ")\n";
+      std::cout << padded(name) << "(runs " << kExternalPrefix << name << ")\n";
   std::cout << "\n'bearnav <command> --help' describes a command.\n";
 }
 
