@@ -6,6 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "bearnav/engine.hpp"
 #include "bearnav/error.hpp"
 #include "bearnav/robot.hpp"
 #include "test_support.hpp"
@@ -328,6 +329,44 @@ TEST(SimOperatorInline, FollowsInlineSegmentsAndFinishes) {
   EXPECT_NEAR(end.y, 1.0, 0.03);
   EXPECT_NEAR(end.theta, CV_PI / 2, 0.02);
   EXPECT_EQ(robot->operator_command()->velocity.linear, 0.0);
+}
+
+// The engine teaches the square as the experiments do (odometry drift, systematic slip, no random
+// slip), then replays the profile alone on other runs of the same robot, whose odometry noise puts
+// the control steps at other distances along the profile: the turns of the profile, not the
+// operator's corrections, must bring the robot once around and back to the start.
+TEST(SimTaughtProfile, SquareTurnsOnceAroundAndCloses) {
+  const bearnav::PluginRegistry& registry = bearnav::test::build_registry();
+  bearnav::test::TempDir temp;
+  const json taught = {{"path", "square"}, {"odometry", {{"slip_noise", 0.0}}}};
+  const auto config = [&](const json& robot) {
+    return bearnav::Config::from_json(
+        {{"robot", {{"name", "sim"}, {"params", robot}}}, {"map", {{"fsync", false}}}},
+        "sim test (square)");
+  };
+  bearnav::teach_from_config(config(taught), registry, temp.path() / "square");
+  const bearnav::Map map = bearnav::Map::load(temp.path() / "square");
+  // The repeat looks the profile up by distance once per control step, so a turn may start or end
+  // one step (0.1 s, 6 degrees at 1 rad/s) off: each run within that, the runs together without a
+  // bias, and the corners that much off shift the end by a few decimetres at most.
+  constexpr double kOneStepOfTurn = 0.12;  // rad
+  double heading_sum = 0.0;
+  const std::vector<int> seeds = {2, 3, 7, 10};
+  for (const int seed : seeds) {
+    json replayed = taught;
+    replayed["noise_seed"] = seed;
+    bearnav::RepeatSettings settings = bearnav::repeat_settings(config(replayed));
+    settings.mode = bearnav::RepeatMode::ProfileOnly;
+    settings.traversals = 1;
+    const bearnav::RepeatResult result =
+        bearnav::repeat_from_config(config(replayed), registry, map, settings);
+    ASSERT_EQ(result.loops.size(), 1u);
+    const Pose2D end = *result.loops.front().ground_truth;
+    EXPECT_NEAR(end.theta, 2 * CV_PI, kOneStepOfTurn) << "noise seed " << seed;
+    EXPECT_LT(std::hypot(end.x, end.y), 0.3) << "noise seed " << seed;
+    heading_sum += end.theta;
+  }
+  EXPECT_NEAR(heading_sum / seeds.size(), 2 * CV_PI, 0.04);
 }
 
 void expect_param_error(const json& params, const std::string& pointer) {

@@ -110,6 +110,18 @@ OperatorCommand ScriptedOperator::command(const Pose2D& robot) {
   const auto reached = [&] { return progress_ + kAnticipation * segments_[i].linear; };
   while (segment_end <= reached() && i + 1 < segments_.size()) segment_end += segments_[++i].length;
   const PathSegment& segment = segments_[i];
+  // Like a driver, the operator brakes before a slower segment (a sharp turn), not in it. The
+  // profile is replayed by distance at a fixed control rate, so a turn that began at the fast speed
+  // and ended at the slow one would be entered up to a step late and left up to two steps early in
+  // time; at constant speed both ends are late by the same time and the taught turn is kept.
+  constexpr double kBrakingAnticipation = 0.5;  // s
+  const double braking_end = progress_ + kBrakingAnticipation * segment.linear;
+  double linear = segment.linear;
+  double start_of_next = segment_end;
+  for (std::size_t next = i + 1; next < segments_.size() && start_of_next < braking_end; ++next) {
+    linear = std::min(linear, segments_[next].linear);
+    start_of_next += segments_[next].length;
+  }
   // Gains per metre travelled: the lateral error then obeys e'' + 4e' + 4e = 0 in distance,
   // critically damped, settling within about a metre.
   constexpr double kHeadingGain = 4.0;  // 1/m
@@ -119,7 +131,7 @@ OperatorCommand ScriptedOperator::command(const Pose2D& robot) {
   const double left_of_path =
       -std::sin(ideal.theta) * (robot.x - ideal.x) + std::cos(ideal.theta) * (robot.y - ideal.y);
   const double correction = kHeadingGain * heading_error - kLateralGain * left_of_path;
-  return {{segment.linear, segment.angular + segment.linear * correction}, false};
+  return {{linear, linear * (segment.angular / segment.linear + correction)}, false};
 }
 
 }  // namespace bearnav::sim
