@@ -2,9 +2,11 @@
 #include <algorithm>
 #include <chrono>
 #include <ctime>
+#include <cstdio>
 #include <cstring>
 #include <iomanip>
 #include <iostream>
+#include <stdexcept>
 #include <string>
 
 #include "bearnav/map.hpp"
@@ -37,6 +39,36 @@ bearnav::LocalMap random_local_map(double distance, int features, bearnav::Split
   return local_map;
 }
 
+struct LoadTime {
+  double wall_s = 0.0;
+  double cpu_s = 0.0;
+  std::size_t features = 0;
+};
+
+LoadTime time_load(const fs::path& dir) {
+  LoadTime time;
+  const auto start = Clock::now();
+  const std::clock_t cpu_start = std::clock();
+  const bearnav::Map map = bearnav::Map::load(dir);
+  time.wall_s = seconds_since(start);
+  time.cpu_s = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+  for (const auto& local_map : map.local_maps()) time.features += local_map.features.keypoints.size();
+  return time;
+}
+
+// A load in a fresh process, as `bearnav repeat` does it: in this process the heap already holds
+// pages that earlier loads faulted in and freed, which hides most of the cost of allocating.
+LoadTime time_load_in_fresh_process(const fs::path& dir) {
+  const std::string command = "'" + fs::read_symlink("/proc/self/exe").string() +
+                              "' --load-once '" + dir.string() + "'";
+  FILE* child = ::popen(command.c_str(), "r");
+  LoadTime time;
+  if (!child || std::fscanf(child, "%lf %lf %zu", &time.wall_s, &time.cpu_s, &time.features) != 3 ||
+      ::pclose(child) != 0)
+    throw std::runtime_error("the load in a fresh process failed: " + command);
+  return time;
+}
+
 int option(int argc, char** argv, const std::string& name, int fallback) {
   for (int i = 1; i + 1 < argc; ++i)
     if (argv[i] == "--" + name) return std::stoi(argv[i + 1]);
@@ -46,6 +78,11 @@ int option(int argc, char** argv, const std::string& name, int fallback) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc == 3 && std::string(argv[1]) == "--load-once") {
+    const LoadTime time = time_load(argv[2]);
+    std::printf("%.6f %.6f %zu\n", time.wall_s, time.cpu_s, time.features);
+    return 0;
+  }
   const int maps = option(argc, argv, "maps", 5000);
   const int features = option(argc, argv, "features", 500);
   fs::path dir = fs::temp_directory_path() / "bearnav-map-bench";
@@ -72,19 +109,25 @@ int main(int argc, char** argv) {
   const double write_s = seconds_since(write_start);
 
   constexpr int kRuns = 5;
-  std::vector<double> load_s, load_cpu_s;
-  std::size_t loaded_features = 0;
+  struct Figures {
+    std::vector<double> wall_s, cpu_s;
+    std::size_t features = 0;
+  };
+  auto record = [](Figures& figures, const LoadTime& time) {
+    figures.wall_s.push_back(time.wall_s);
+    figures.cpu_s.push_back(time.cpu_s);
+    figures.features = time.features;
+  };
+  Figures in_process, fresh;
   for (int run = 0; run < kRuns; ++run) {
-    const auto start = Clock::now();
-    const std::clock_t cpu_start = std::clock();
-    const bearnav::Map map = bearnav::Map::load(dir);
-    load_s.push_back(seconds_since(start));
-    load_cpu_s.push_back(double(std::clock() - cpu_start) / CLOCKS_PER_SEC);
-    loaded_features = 0;
-    for (const auto& local_map : map.local_maps()) loaded_features += local_map.features.keypoints.size();
+    record(fresh, time_load_in_fresh_process(dir));
+    record(in_process, time_load(dir));
   }
-  std::sort(load_s.begin(), load_s.end());
-  std::sort(load_cpu_s.begin(), load_cpu_s.end());
+  for (Figures* figures : {&in_process, &fresh}) {
+    std::sort(figures->wall_s.begin(), figures->wall_s.end());
+    std::sort(figures->cpu_s.begin(), figures->cpu_s.end());
+  }
+  const std::size_t loaded_features = fresh.features;
   const bearnav::MapSummary summary = bearnav::summarise(dir);
 
   std::cout << std::fixed << std::setprecision(3) << "map:        " << dir.string() << "\n"
@@ -93,12 +136,16 @@ int main(int argc, char** argv) {
             << " loaded)\n"
             << "size:       " << summary.bytes_on_disk / 1e6 << " MB\n"
             << "write:      " << write_s << " s (built in memory and written, one commit)\n"
-            << "load:       min " << load_s.front() << " s, median " << load_s[kRuns / 2]
-            << " s, max " << load_s.back() << " s over " << kRuns
-            << " loads (page cache warm), every record's CRC32C checked\n"
-            << "load cpu:   median " << load_cpu_s[kRuns / 2]
+            << "load:       min " << fresh.wall_s.front() << " s, median " << fresh.wall_s[kRuns / 2]
+            << " s, max " << fresh.wall_s.back() << " s over " << kRuns
+            << " loads, each in a fresh process (page cache warm), every record's CRC32C checked\n"
+            << "load cpu:   median " << fresh.cpu_s[kRuns / 2]
             << " s of CPU time, all threads (wall time grows when other work shares the cores)\n"
-            << "throughput: " << summary.bytes_on_disk / 1e6 / load_s[kRuns / 2] << " MB/s\n";
+            << "reload:     min " << in_process.wall_s.front() << " s, median "
+            << in_process.wall_s[kRuns / 2] << " s, cpu median " << in_process.cpu_s[kRuns / 2]
+            << " s: loads in this process, whose heap is already faulted in\n"
+            << "throughput: " << summary.bytes_on_disk / 1e6 / fresh.wall_s[kRuns / 2]
+            << " MB/s (fresh process)\n";
   fs::remove_all(dir);
   return 0;
 }

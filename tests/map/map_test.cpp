@@ -119,6 +119,36 @@ TEST(MapFormat, BinaryDescriptorsRoundTripBitExactly) {
   for (std::size_t i = 0; i < written.size(); ++i) expect_same(written[i], map.local_maps()[i]);
 }
 
+// The loader hands every local map a view of one shared descriptor block and one thumbnail
+// block; each view must keep the block alive on its own, cover only its own rows and bytes, and
+// the split across loading threads (more than 128 records) must not shift any of them.
+TEST(MapFormat, LocalMapsOwnTheirSharedDataAfterTheMapIsGone) {
+  test::TempDir temp;
+  const fs::path dir = temp.path() / "map";
+  std::vector<LocalMap> written;
+  {
+    MapWriter writer(dir, manifest_for(CV_32F, cv::NORM_L2, 16), {false});
+    for (int i = 0; i < 150; ++i) {
+      written.push_back(random_local_map(0.2 * i, CV_32F, 16, i % 7 == 3 ? 0 : 1 + i % 9, 7 + i));
+      if (i % 5 == 0) written.back().thumbnail = cv::Mat();
+      writer.add_local_map(written.back());
+    }
+    writer.finish(30.0);
+  }
+  std::vector<LocalMap> loaded = Map::load(dir).local_maps();
+  ASSERT_EQ(loaded.size(), written.size());
+  for (std::size_t i = 0; i < written.size(); ++i) {
+    expect_same(written[i], loaded[i]);
+    EXPECT_TRUE(loaded[i].features.descriptors.isContinuous());
+    EXPECT_EQ(loaded[i].features.descriptors.cols, 16);
+    EXPECT_EQ(loaded[i].thumbnail.empty(), i % 5 == 0);
+  }
+  loaded[1].features.descriptors.setTo(cv::Scalar(-1.0));
+  loaded[1].thumbnail.setTo(cv::Scalar(0));
+  expect_same(written[0], loaded[0]);
+  expect_same(written[2], loaded[2]);
+}
+
 TEST(MapFormat, FloatDescriptorsRoundTripBitExactly) {
   test::TempDir temp;
   const auto written = write_map(temp.path() / "map", CV_32F, 64, 4);

@@ -87,7 +87,8 @@ class BEARNAV_API MapWriter {
 class BEARNAV_API Map {
  public:
   // Checks the format version, the record sizes and every record's CRC32; a problem is an Error
-  // naming the file and the field.
+  // naming the file and the field. The local maps' descriptors (and thumbnails) are row views of
+  // one block per map, kept alive by cv::Mat reference counting as long as any of them is.
   static Map load(const std::filesystem::path& directory);
 
   const MapManifest& manifest() const { return manifest_; }

@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <thread>
 
 #include "crc32.hpp"
@@ -102,21 +103,36 @@ std::vector<RecordSpan> frame_records(const CommittedBytes& bytes,
   return spans;
 }
 
+std::size_t worker_count(std::size_t items) {
+  return std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1,
+                                 std::max<std::size_t>(1, items / 64));
+}
+
+// Calls work(worker, begin, end) on worker_count(items) threads, each with its own contiguous
+// slice of [0, items).
+template <class Work>
+void for_slices(std::size_t items, Work&& work) {
+  const std::size_t workers = worker_count(items);
+  auto slice = [&](std::size_t worker) {
+    work(worker, items * worker / workers, items * (worker + 1) / workers);
+  };
+  std::vector<std::thread> threads;
+  for (std::size_t worker = 1; worker < workers; ++worker) threads.emplace_back(slice, worker);
+  slice(0);
+  for (auto& thread : threads) thread.join();
+}
+
 // Checks every record's CRC32 and decodes it, on all cores: the records are independent. The
 // error reported is that of the first bad record, as a sequential reader would report it.
 template <class Record, class Decode>
-std::vector<Record> read_records(const std::filesystem::path& file,
+std::vector<Record> read_records(const CommittedBytes& bytes, const std::filesystem::path& file,
                                  const detail::CommittedFile& committed, const char* name,
                                  const char* magic, Decode&& decode) {
-  const CommittedBytes bytes(file, committed, name);
   const std::vector<RecordSpan> spans = frame_records(bytes, file, committed, name, magic);
   std::vector<Record> records(spans.size());
-  const std::size_t workers = std::clamp<std::size_t>(
-      std::thread::hardware_concurrency(), 1, std::max<std::size_t>(1, spans.size() / 64));
-  std::vector<std::pair<std::size_t, std::string>> failures(workers, {SIZE_MAX, ""});
-  auto work = [&](std::size_t worker) {
-    const std::size_t begin = spans.size() * worker / workers;
-    const std::size_t end = spans.size() * (worker + 1) / workers;
+  std::vector<std::pair<std::size_t, std::string>> failures(worker_count(spans.size()),
+                                                            {SIZE_MAX, ""});
+  for_slices(spans.size(), [&](std::size_t worker, std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
       const RecordSpan& span = spans[i];
       const std::string where = file.string() + ": record " + std::to_string(i) + " (byte " +
@@ -133,14 +149,68 @@ std::vector<Record> read_records(const std::filesystem::path& file,
         return;
       }
     }
-  };
-  std::vector<std::thread> threads;
-  for (std::size_t worker = 1; worker < workers; ++worker) threads.emplace_back(work, worker);
-  work(0);
-  for (auto& thread : threads) thread.join();
+  });
   const auto first = std::min_element(failures.begin(), failures.end());
   if (first->first != SIZE_MAX) throw Error(first->second);
   return records;
+}
+
+// A hint that the kernel may back the block's whole 2 MiB pieces with huge pages: one page fault
+// each instead of 512, and on a virtual machine a fault costs some microseconds.
+void advise_huge_pages(const cv::Mat& block) {
+  constexpr std::uintptr_t kHugePage = std::uintptr_t(2) << 20;
+  const auto start = reinterpret_cast<std::uintptr_t>(block.datastart);
+  const auto begin = (start + kHugePage - 1) & ~(kHugePage - 1);
+  const auto end = reinterpret_cast<std::uintptr_t>(block.dataend) & ~(kHugePage - 1);
+  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+}
+
+// Copies the descriptors of all local maps into one matrix and their thumbnails into one buffer;
+// each local map holds a view of its rows, and the block lives as long as any view (cv::Mat
+// reference counting). One allocation per local map, 5,000 on a 1 km map, cost a fresh page
+// fault every 4 KiB copied, which was most of the load time.
+std::vector<LocalMap> assemble_local_maps(std::vector<detail::DecodedLocalMap>& decoded,
+                                          const DescriptorInfo& descriptor,
+                                          const std::filesystem::path& file) {
+  std::vector<std::size_t> first_row(decoded.size()), first_thumbnail_byte(decoded.size());
+  std::size_t rows = 0, thumbnail_bytes = 0;
+  for (std::size_t i = 0; i < decoded.size(); ++i) {
+    first_row[i] = rows;
+    rows += decoded[i].local_map.features.keypoints.size();
+    first_thumbnail_byte[i] = thumbnail_bytes;
+    thumbnail_bytes += std::size_t(decoded[i].thumbnail_width) * decoded[i].thumbnail_height;
+  }
+  constexpr auto kMatLimit = std::size_t(std::numeric_limits<int>::max());
+  if (rows > kMatLimit || thumbnail_bytes > kMatLimit)
+    throw Error(file.string() + ": " + std::to_string(rows) + " keypoints and " +
+                std::to_string(thumbnail_bytes) + " thumbnail bytes; at most " +
+                std::to_string(kMatLimit) + " of each fit in memory as one map");
+  cv::Mat descriptors(int(rows), descriptor.length, descriptor.type);
+  cv::Mat thumbnails(1, int(thumbnail_bytes), CV_8UC1);
+  advise_huge_pages(descriptors);
+  advise_huge_pages(thumbnails);
+
+  std::vector<LocalMap> local_maps(decoded.size());
+  for_slices(decoded.size(), [&](std::size_t, std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      LocalMap& local_map = local_maps[i] = std::move(decoded[i].local_map);
+      cv::Mat& own = local_map.features.descriptors;
+      const int count = static_cast<int>(local_map.features.keypoints.size());
+      if (count > 0 && !descriptors.empty()) {
+        own = descriptors.rowRange(int(first_row[i]), int(first_row[i]) + count);
+        std::memcpy(own.data, decoded[i].descriptors, own.total() * own.elemSize());
+      } else {
+        own.create(count, descriptor.length, descriptor.type);
+      }
+      const int width = decoded[i].thumbnail_width, height = decoded[i].thumbnail_height;
+      if (width > 0 && height > 0) {
+        const int first = int(first_thumbnail_byte[i]);
+        local_map.thumbnail = thumbnails.colRange(first, first + width * height).reshape(1, height);
+        std::memcpy(local_map.thumbnail.data, decoded[i].thumbnail, std::size_t(width) * height);
+      }
+    }
+  });
+  return local_maps;
 }
 
 template <class Record>
@@ -166,14 +236,19 @@ Map Map::load(const std::filesystem::path& directory) {
   map.manifest_ = contents.manifest;
   const std::filesystem::path profile_file = directory / detail::kProfileFile;
   map.profile_ = read_records<ProfileEntry>(
-      profile_file, contents.profile, detail::kProfileFile, detail::kProfileMagic,
+      CommittedBytes(profile_file, contents.profile, detail::kProfileFile), profile_file,
+      contents.profile, detail::kProfileFile, detail::kProfileMagic,
       [](detail::ByteReader& reader) { return detail::decode_profile_entry(reader); });
   check_increasing(map.profile_, profile_file, "entry");
   const std::filesystem::path local_maps_file = directory / detail::kLocalMapsFile;
   const DescriptorInfo descriptor = map.manifest_.descriptor_info;
-  map.local_maps_ = read_records<LocalMap>(
-      local_maps_file, contents.local_maps, detail::kLocalMapsFile, detail::kLocalMapsMagic,
+  const CommittedBytes local_map_bytes(local_maps_file, contents.local_maps,
+                                       detail::kLocalMapsFile);
+  std::vector<detail::DecodedLocalMap> decoded = read_records<detail::DecodedLocalMap>(
+      local_map_bytes, local_maps_file, contents.local_maps, detail::kLocalMapsFile,
+      detail::kLocalMapsMagic,
       [&](detail::ByteReader& reader) { return detail::decode_local_map(reader, descriptor); });
+  map.local_maps_ = assemble_local_maps(decoded, descriptor, local_maps_file);
   check_increasing(map.local_maps_, local_maps_file, "local map");
   return map;
 }

@@ -208,8 +208,9 @@ std::string encode_local_map(const LocalMap& local_map, const DescriptorInfo& de
   return payload;
 }
 
-LocalMap decode_local_map(ByteReader& in, const DescriptorInfo& expected) {
-  LocalMap local_map;
+DecodedLocalMap decode_local_map(ByteReader& in, const DescriptorInfo& expected) {
+  DecodedLocalMap decoded;
+  LocalMap& local_map = decoded.local_map;
   local_map.distance = in.get<double>("distance");
   local_map.odometry_pose = get_pose(in, "odometry_pose");
   const auto flags = in.get<std::uint32_t>("flags");
@@ -223,28 +224,29 @@ LocalMap decode_local_map(ByteReader& in, const DescriptorInfo& expected) {
                 descriptor_type_name(type) + " x " + std::to_string(length) +
                 ", but the manifest declares " + descriptor_type_name(expected.type) + " x " +
                 std::to_string(expected.length));
-  const auto thumb_width = in.get<std::uint16_t>("thumbnail_width");
-  const auto thumb_height = in.get<std::uint16_t>("thumbnail_height");
+  decoded.thumbnail_width = in.get<std::uint16_t>("thumbnail_width");
+  decoded.thumbnail_height = in.get<std::uint16_t>("thumbnail_height");
 
   Features& f = local_map.features;
   f.info = expected;
   const unsigned char* keypoints = in.take(std::size_t(count) * kKeypointBytes, "keypoints");
-  f.keypoints.resize(count);
-  if (count > 0) std::memcpy(f.keypoints.data(), keypoints, std::size_t(count) * kKeypointBytes);
-  f.descriptors.create(static_cast<int>(count), length, type);
-  const std::size_t descriptor_bytes = f.descriptors.total() * f.descriptors.elemSize();
-  if (descriptor_bytes > 0)
-    std::memcpy(f.descriptors.data, in.take(descriptor_bytes, "descriptors"), descriptor_bytes);
-  if (thumb_width > 0 && thumb_height > 0) {
-    local_map.thumbnail.create(thumb_height, thumb_width, CV_8UC1);
-    std::memcpy(local_map.thumbnail.data,
-                in.take(std::size_t(thumb_width) * thumb_height, "thumbnail"),
-                local_map.thumbnail.total());
+  // Copied one by one into reserved storage: resize() would first write every keypoint's
+  // defaults, touching the fresh pages twice.
+  f.keypoints.reserve(count);
+  for (std::uint32_t i = 0; i < count; ++i) {
+    cv::KeyPoint keypoint;
+    std::memcpy(&keypoint, keypoints + std::size_t(i) * kKeypointBytes, kKeypointBytes);
+    f.keypoints.push_back(keypoint);
   }
+  decoded.descriptors = in.take(std::size_t(count) * std::size_t(length) * CV_ELEM_SIZE(type),
+                                "descriptors");
+  if (decoded.thumbnail_width > 0 && decoded.thumbnail_height > 0)
+    decoded.thumbnail =
+        in.take(std::size_t(decoded.thumbnail_width) * decoded.thumbnail_height, "thumbnail");
   if (in.remaining() != 0)
     throw Error(in.where() + ": " + std::to_string(in.remaining()) +
                 " bytes after the thumbnail; the record size does not match its contents");
-  return local_map;
+  return decoded;
 }
 
 nlohmann::json manifest_to_json(const ManifestContents& contents) {

@@ -67,7 +67,17 @@ std::string encode_profile_entry(const ProfileEntry& entry);
 // Writes `descriptor` as the record's descriptor type; the caller has checked that they agree.
 std::string encode_local_map(const LocalMap& local_map, const DescriptorInfo& descriptor);
 ProfileEntry decode_profile_entry(ByteReader& reader);
-LocalMap decode_local_map(ByteReader& reader, const DescriptorInfo& expected);
+
+// A checked local map record whose descriptors and thumbnail are left in place: the loader copies
+// those of all local maps into shared blocks (Map::load).
+struct DecodedLocalMap {
+  LocalMap local_map;                          // all but features.descriptors and thumbnail
+  const unsigned char* descriptors = nullptr;  // keypoint count x descriptor length elements
+  const unsigned char* thumbnail = nullptr;    // thumbnail_height x thumbnail_width bytes
+  int thumbnail_width = 0;
+  int thumbnail_height = 0;
+};
+DecodedLocalMap decode_local_map(ByteReader& reader, const DescriptorInfo& expected);
 
 // How much of a data file the manifest has made part of the map.
 struct CommittedFile {
