@@ -25,6 +25,29 @@ double bearing_from_shift(double shift_px, const CameraInfo& camera) {
   return -shift_px * camera.horizontal_fov_rad / camera.width;
 }
 
+// The heading change the taught profile makes between two travelled distances: the integral of
+// its curvature (angular / linear) over the piecewise-constant entries.
+double profile_turn(const std::vector<ProfileEntry>& profile, double from, double to) {
+  double turn = 0.0;
+  for (size_t i = 0; i < profile.size(); ++i) {
+    const double begin = std::max(from, i == 0 ? from : profile[i].distance);
+    const double end = std::min(to, i + 1 < profile.size() ? profile[i + 1].distance : to);
+    if (end > begin && profile[i].linear > 0.0)
+      turn += (end - begin) * profile[i].angular / profile[i].linear;
+  }
+  return turn;
+}
+
+// The angular velocity that makes, over the coming control period, the turn the profile makes
+// over the distance driven in it. Sampling the profile once per period instead drops or adds a
+// whole period of turning wherever an entry boundary falls inside it, which on sharp corners
+// at changing speed adds up to degrees per corner.
+double profile_angular(const Map& map, double distance, const ProfileEntry& here, double period) {
+  const double ahead = here.linear * period;
+  if (!(ahead > 0.0)) return here.angular;
+  return here.linear * profile_turn(map.profile(), distance, distance + ahead) / ahead;
+}
+
 }  // namespace
 
 RepeatResult repeat(RobotBackend& robot, const Aligner& aligner, const Map& map,
@@ -104,7 +127,9 @@ RepeatResult repeat(RobotBackend& robot, const Aligner& aligner, const Map& map,
     if (settings.mode == RepeatMode::VisionOnly)
       record.command = {settings.vision_only_speed, record.correction};
     else
-      record.command = {profile.linear, profile.angular + record.correction};
+      record.command = {profile.linear,
+                        profile_angular(map, distance, profile, settings.control_period) +
+                            record.correction};
     robot.command_velocity(record.command);
     if (on_step) on_step(record);
     clock.step();
