@@ -15,6 +15,7 @@
 #include <map>
 #include <sstream>
 
+#include "bearnav/cli_args.hpp"
 #include "bearnav/engine.hpp"
 #include "bearnav/image_io.hpp"
 
@@ -22,14 +23,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace bearnav;
-
-const char* const kUsage =
-    "usage: bearnav experiment [profile|vision|combined|model|all ...] [--frontend NAME|all]\n"
-    "                          [--loops N] [--path oval|lemniscate|square] [--out DIR]\n"
-    "Runs the paper's closed-loop experiments on the simulated robot and writes a CSV and a\n"
-    "PNG plot per run into DIR (default bearnav-experiments). Frontends: orb, agast+brief, surf\n"
-    "(default orb); --loops defaults to 20 (the paper's count; vision-only runs stop at 3).\n"
-    "The lemniscate's world has its landmarks 4-12 m from the path, the others 2-8 m.\n";
 
 struct Frontend {
   std::string name;
@@ -51,46 +44,47 @@ const std::vector<Offset> kOffsets = {{"1m", 0.0, -1.0}, {"0.9m+0.8m", -0.9, -0.
 struct Options {
   std::vector<std::string> experiments;
   std::vector<Frontend> frontends;
-  int loops = 20;
-  fs::path out = "bearnav-experiments";
+  int loops = 0;
+  fs::path out;
   std::string path;  // only this path, when set
 };
 
-Options parse(int argc, char** argv) {
-  Options options;
-  std::string frontend = "orb";
-  for (int i = 1; i < argc; ++i) {
-    const std::string word = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw Error(word + " needs a value (see --help)");
-      return argv[++i];
-    };
-    if (word == "--help" || word == "-h") {
-      std::cout << kUsage;
-      std::exit(0);
-    } else if (word == "--frontend") {
-      frontend = value();
-    } else if (word == "--loops") {
-      options.loops = std::stoi(value());
-      if (options.loops < 1) throw Error("--loops: expected an integer >= 1");
-    } else if (word == "--path") {
-      options.path = value();
-    } else if (word == "--out") {
-      options.out = value();
-    } else if (word == "all") {
-      options.experiments = {"profile", "vision", "combined", "model"};
-    } else if (word == "profile" || word == "vision" || word == "combined" || word == "model") {
+const std::vector<std::string> kExperiments = {"profile", "vision", "combined", "model"};
+
+// Returns false after printing the help.
+bool parse(int argc, char** argv, Options& options) {
+  cli::Args args(
+      "bearnav experiment [profile|vision|combined|model|all ...] [--frontend NAME|all] "
+      "[--loops N] [--path oval|lemniscate|square] [--out DIR]",
+      "Runs the paper's closed-loop experiments on the simulated robot and writes a CSV and a PNG "
+      "plot per run into the output folder. Vision-only runs stop at 3 loops. The lemniscate's "
+      "world has its landmarks 4-12 m from the path, the others 2-8 m.");
+  args.positional_list("experiments", "profile, vision, combined, model or all (default: all)")
+      .option("frontend", "NAME", "orb, agast+brief, surf or all", "orb")
+      .option("loops", "N", "repeats of the path (the paper's count)", "20")
+      .option("path", "NAME", "only this path: oval, lemniscate or square")
+      .option("out", "DIR", "output folder", "bearnav-experiments");
+  if (!args.parse(argc, argv)) return false;
+  for (const std::string& word : args.list("experiments")) {
+    if (word == "all")
+      options.experiments = kExperiments;
+    else if (std::find(kExperiments.begin(), kExperiments.end(), word) != kExperiments.end())
       options.experiments.push_back(word);
-    } else {
-      throw Error("experiment: unknown argument '" + word + "'\n" + kUsage);
-    }
+    else
+      throw Error("unknown experiment '" + word +
+                  "': expected profile, vision, combined, model or all (see --help)");
   }
-  if (options.experiments.empty()) options.experiments = {"profile", "vision", "combined", "model"};
+  if (options.experiments.empty()) options.experiments = kExperiments;
+  options.loops = args.get_int("loops");
+  if (options.loops < 1) throw Error("--loops: expected an integer >= 1");
+  options.path = args.get_optional("path").value_or("");
+  options.out = args.get("out");
+  const std::string frontend = args.get("frontend");
   for (const Frontend& known : kFrontends)
     if (frontend == "all" || frontend == known.name) options.frontends.push_back(known);
   if (options.frontends.empty())
     throw Error("--frontend: expected orb, agast+brief, surf or all, got '" + frontend + "'");
-  return options;
+  return true;
 }
 
 // The paper ran the lemniscate in a larger hall than the oval, with landmarks farther away, and
@@ -312,7 +306,9 @@ class Experiments {
 
 int main(int argc, char** argv) {
   try {
-    Experiments(parse(argc, argv)).run_all();
+    Options options;
+    if (!parse(argc, argv, options)) return 0;
+    Experiments(std::move(options)).run_all();
     return 0;
   } catch (const Error& e) {
     std::cerr << "bearnav experiment: " << e.what() << "\n";

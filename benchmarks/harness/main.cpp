@@ -10,6 +10,7 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include "bearnav/cli_args.hpp"
 #include "bearnav/error.hpp"
 #include "bench_config.hpp"
 #include "dataset.hpp"
@@ -20,52 +21,38 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* const kUsage =
-    "usage: bearnav bench --dataset DIR [--dataset DIR ...] --config BENCH.json [--out DIR] "
-    "[--threads N]\n"
-    "\n"
-    "Runs every pipeline of BENCH.json on every pair of every dataset (a folder with dataset.json\n"
-    "and pairs.csv) and writes into DIR (default bench-results): pairs.csv, summary.csv,\n"
-    "summary.md, breakdown.csv and PNG figures. Example configs: configs/bench/.\n"
-    "  --threads N   workers (default: the config's \"threads\", 0 = one per core)\n";
-
 struct Options {
   std::vector<fs::path> datasets;
   fs::path config;
-  fs::path out = "bench-results";
-  int threads = -1;
+  fs::path out;
+  int threads = -1;  // the config's "threads"
 };
 
 // Returns false after printing the help.
 bool parse(int argc, char** argv, Options& options) {
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--help" || arg == "-h") {
-      std::cout << kUsage;
-      return false;
-    }
-    if (arg != "--dataset" && arg != "--config" && arg != "--out" && arg != "--threads")
-      throw bearnav::Error("bearnav bench: unknown argument '" + arg + "'; see --help");
-    if (i + 1 >= argc) throw bearnav::Error("bearnav bench: " + arg + " needs a value");
-    const std::string value = argv[++i];
-    if (arg == "--dataset") options.datasets.emplace_back(value);
-    if (arg == "--config") options.config = value;
-    if (arg == "--out") options.out = value;
-    if (arg == "--threads") {
-      try {
-        options.threads = std::stoi(value);
-      } catch (const std::exception&) {
-        options.threads = -1;
-      }
-      if (options.threads < 1)
-        throw bearnav::Error("bearnav bench: --threads: expected a positive integer, got '" +
-                             value + "'");
-    }
-  }
+  bearnav::cli::Args args(
+      "bearnav bench --dataset DIR [--dataset DIR ...] --config BENCH.json [--out DIR] "
+      "[--threads N]",
+      "Runs every pipeline of BENCH.json on every pair of every dataset (a folder with "
+      "dataset.json and pairs.csv) and writes into the output folder: pairs.csv, summary.csv, "
+      "summary.md, breakdown.csv and PNG figures. Example configs: configs/bench/.");
+  args.repeated_option("dataset", "DIR", "a pair set: a folder with dataset.json and pairs.csv")
+      .option("config", "BENCH.json", "the pipelines and conditions to run")
+      .option("out", "DIR", "output folder", "bench-results")
+      .option("threads", "N", "workers (default: the config's \"threads\", 0 = one per core)");
+  if (!args.parse(argc, argv)) return false;
+  for (const std::string& folder : args.list("dataset")) options.datasets.emplace_back(folder);
   if (options.datasets.empty())
-    throw bearnav::Error("bearnav bench: --dataset: expected at least one dataset folder");
-  if (options.config.empty())
-    throw bearnav::Error("bearnav bench: --config: expected a bench config file");
+    throw bearnav::Error("--dataset: expected at least one dataset folder");
+  if (!args.has("config")) throw bearnav::Error("--config: expected a bench config file");
+  options.config = args.get("config");
+  options.out = args.get("out");
+  if (args.has("threads")) {
+    options.threads = args.get_int("threads");
+    if (options.threads < 1)
+      throw bearnav::Error("--threads: expected a positive integer, got '" + args.get("threads") +
+                           "'");
+  }
   return true;
 }
 

@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "bearnav/cli_args.hpp"
+#include "bearnav/error.hpp"
 #include "bearnav/map.hpp"
 #include "bearnav/random.hpp"
 
@@ -69,25 +71,36 @@ LoadTime time_load_in_fresh_process(const fs::path& dir) {
   return time;
 }
 
-int option(int argc, char** argv, const std::string& name, int fallback) {
-  for (int i = 1; i + 1 < argc; ++i)
-    if (argv[i] == "--" + name) return std::stoi(argv[i + 1]);
-  return fallback;
+// The positive integer option `name`.
+int count_option(const bearnav::cli::Args& args, const std::string& name) {
+  const int value = args.get_int(name);
+  if (value < 1) throw bearnav::Error("--" + name + ": expected an integer >= 1, got '" +
+                                      args.get(name) + "'");
+  return value;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  if (argc == 3 && std::string(argv[1]) == "--load-once") {
-    const LoadTime time = time_load(argv[2]);
+int run(int argc, char** argv) {
+  bearnav::cli::Args args(
+      "bearnav map-bench [--maps N] [--features N] [--dir DIR]",
+      "Writes a long random map (by default 1 km: 5,000 local maps of 500 ORB-sized features) into "
+      "DIR, times loading it in fresh processes and in this one, and deletes it.");
+  args.option("maps", "N", "local maps, 0.2 m apart", "5000")
+      .option("features", "N", "features per local map", "500")
+      .option("dir", "DIR", "where the map is written (default: bearnav-map-bench in the "
+              "temporary folder)")
+      .option("load-once", "DIR",
+              "load the map in DIR once and print wall s, CPU s and feature count (what the "
+              "timed fresh processes run)");
+  if (!args.parse(argc, argv)) return 0;
+  if (const auto map_dir = args.get_optional("load-once")) {
+    const LoadTime time = time_load(*map_dir);
     std::printf("%.6f %.6f %zu\n", time.wall_s, time.cpu_s, time.features);
     return 0;
   }
-  const int maps = option(argc, argv, "maps", 5000);
-  const int features = option(argc, argv, "features", 500);
-  fs::path dir = fs::temp_directory_path() / "bearnav-map-bench";
-  for (int i = 1; i + 1 < argc; ++i)
-    if (std::string(argv[i]) == "--dir") dir = argv[i + 1];
+  const int maps = count_option(args, "maps");
+  const int features = count_option(args, "features");
+  const fs::path dir =
+      args.get_optional("dir").value_or((fs::temp_directory_path() / "bearnav-map-bench").string());
   fs::remove_all(dir);
 
   bearnav::MapManifest manifest;
@@ -148,4 +161,15 @@ int main(int argc, char** argv) {
             << " MB/s (fresh process)\n";
   fs::remove_all(dir);
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bearnav map-bench: %s\n", e.what());
+    return 2;
+  }
 }

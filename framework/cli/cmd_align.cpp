@@ -27,7 +27,7 @@ int align_command(int argc, char** argv) {
       .option("runs", "N", "align N times and report the mean time per call", "1");
   if (!args.parse(argc, argv)) return 0;
   if (args.has("MAP_IMAGE") != args.has("VIEW_IMAGE"))
-    throw Error("align: give both MAP_IMAGE and VIEW_IMAGE, or neither for the built-in pair");
+    throw Error("give both MAP_IMAGE and VIEW_IMAGE, or neither for the built-in pair");
   const int runs = args.get_int("runs");
   if (runs < 1) throw Error("--runs: expected an integer >= 1, got " + std::to_string(runs));
 

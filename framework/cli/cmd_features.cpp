@@ -21,7 +21,7 @@ int features_command(int argc, char** argv) {
       .option("out", "FILE.yml", "where to write the keypoints and descriptors")
       .option("config", "FILE", "JSON config (see configs/); the built-in default when absent");
   if (!args.parse(argc, argv)) return 0;
-  if (!args.has("out")) throw Error("features: missing --out FILE.yml");
+  if (!args.has("out")) throw Error("missing --out FILE.yml");
   const fs::path out = args.get("out");
   const std::string extension = out.extension().string();
   if (extension != ".yml" && extension != ".yaml")

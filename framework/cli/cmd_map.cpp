@@ -19,7 +19,7 @@ int map_command(int argc, char** argv) {
   args.positional("ACTION", "info").positional("DIR", "map folder");
   if (!args.parse(argc, argv)) return 0;
   if (args.get("ACTION") != "info")
-    throw Error("map: unknown action '" + args.get("ACTION") + "'; expected 'info'");
+    throw Error("unknown action '" + args.get("ACTION") + "'; expected 'info'");
   const MapSummary s = summarise(args.get("DIR"));
   const MapManifest& m = s.manifest;
   std::cout << std::fixed << std::setprecision(2);

@@ -44,7 +44,7 @@ int plugins_command(int argc, char** argv) {
 
   if (args.has("action")) {
     if (args.get("action") != "show" || !args.has("name"))
-      throw Error("plugins: expected 'bearnav plugins show NAME'");
+      throw Error("expected 'bearnav plugins show NAME'");
     const std::string name = args.get("name");
     for (const auto& plugin : registry.plugins()) {
       if (plugin.name != name) continue;

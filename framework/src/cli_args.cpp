@@ -47,7 +47,6 @@ const Args::Spec* Args::find_option(const std::string& name) const {
 }
 
 bool Args::parse(int argc, char** argv) {
-  const std::string command = argc > 0 ? argv[0] : "bearnav";
   size_t next_positional = 0;
   for (int i = 1; i < argc; ++i) {
     std::string word = argv[i];
@@ -59,9 +58,9 @@ bool Args::parse(int argc, char** argv) {
         name = name.substr(0, eq);
       }
       const Spec* spec = find_option(name);
-      if (!spec) throw Error(command + ": unknown option --" + name + " (see --help)");
+      if (!spec) throw Error("unknown option --" + name + " (see --help)");
       if (spec->is_flag) {
-        if (inline_value) throw Error(command + ": --" + name + " takes no value");
+        if (inline_value) throw Error("--" + name + " takes no value");
         flags_[name] = true;
         if (name == "help") {
           print_help();
@@ -70,7 +69,7 @@ bool Args::parse(int argc, char** argv) {
         continue;
       }
       if (!inline_value) {
-        if (i + 1 >= argc) throw Error(command + ": --" + name + " needs a " + spec->value_name);
+        if (i + 1 >= argc) throw Error("--" + name + " needs a " + spec->value_name);
         inline_value = argv[++i];
       }
       auto& slot = values_[name];
@@ -79,13 +78,13 @@ bool Args::parse(int argc, char** argv) {
       continue;
     }
     if (next_positional >= positionals_.size())
-      throw Error(command + ": unexpected argument '" + word + "' (see --help)");
+      throw Error("unexpected argument '" + word + "' (see --help)");
     values_[positionals_[next_positional].name].push_back(word);
     if (!positionals_[next_positional].list) ++next_positional;
   }
   for (const auto& p : positionals_)
     if (p.required && !values_.count(p.name))
-      throw Error(command + ": missing " + p.name + " (see --help)");
+      throw Error("missing " + p.name + " (see --help)");
   for (const auto& spec : options_)
     if (spec.default_value && !values_.count(spec.name)) values_[spec.name] = {*spec.default_value};
   return true;

@@ -26,7 +26,8 @@ class BEARNAV_API Args {
                         const std::string& help);
   Args& flag(const std::string& name, const std::string& help);
 
-  // Returns false when --help was printed; throws Error on a bad command line.
+  // Returns false when --help was printed; throws Error on a bad command line. Messages do not
+  // name the command: the caller prefixes "bearnav NAME: ".
   bool parse(int argc, char** argv);
 
   bool has(const std::string& name) const;
