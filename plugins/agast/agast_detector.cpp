@@ -16,8 +16,9 @@ constexpr int kMaxThreshold = 255;
 
 class AgastDetector final : public bearnav::FeatureFrontend {
  public:
-  AgastDetector(cv::Ptr<cv::AgastFeatureDetector> agast, bearnav::AdaptiveThreshold threshold)
-      : agast_(std::move(agast)), threshold_(threshold) {}
+  AgastDetector(cv::Ptr<cv::AgastFeatureDetector> agast, bearnav::AdaptiveThreshold threshold,
+                int border)
+      : agast_(std::move(agast)), threshold_(threshold), border_(border) {}
 
   bool can_detect() const override { return true; }
   bool can_describe() const override { return false; }
@@ -25,12 +26,16 @@ class AgastDetector final : public bearnav::FeatureFrontend {
   void detect(const cv::Mat& image, std::vector<cv::KeyPoint>& keypoints) override {
     agast_->setThreshold(static_cast<int>(std::lround(threshold_.threshold())));
     agast_->detect(image, keypoints);
+    // Dropped before trimming to the target, so that the descriptor, which cannot describe corners
+    // whose patch leaves the image, still receives max_features of them.
+    cv::KeyPointsFilter::runByImageBorder(keypoints, image.size(), border_);
     threshold_.update_and_trim(keypoints);
   }
 
  private:
   cv::Ptr<cv::AgastFeatureDetector> agast_;
   bearnav::AdaptiveThreshold threshold_;
+  int border_;
 };
 
 cv::AgastFeatureDetector::DetectorType detector_type(const bearnav::Params& params) {
@@ -48,9 +53,11 @@ bearnav::Plugin* create_agast(const nlohmann::json& values) {
   const bool nonmax = params.boolean("nonmax");
   const auto type = detector_type(params);
   const int max_features = params.integer_in("max_features", 0, 1000000);
+  const int border = params.integer_in("border", 0, 1000);
   return new AgastDetector(cv::AgastFeatureDetector::create(threshold, nonmax, type),
                            bearnav::AdaptiveThreshold(threshold, max_features, kMinThreshold,
-                                                      kMaxThreshold));
+                                                      kMaxThreshold),
+                           border);
 }
 
 const bearnav::PluginDescriptor kAgastDescriptor{
@@ -64,7 +71,8 @@ const bearnav::PluginDescriptor kAgastDescriptor{
       "threshold": 10,
       "nonmax": true,
       "type": "oast_9_16",
-      "max_features": 500
+      "max_features": 500,
+      "border": 28   // px; corners nearer the image edge are not reported (BRIEF needs 27)
     })",
     &create_agast,
 };

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "bearnav/synthetic.hpp"
 #include "frontend_test_util.hpp"
 
@@ -69,6 +71,33 @@ TEST(Agast, UnlimitedKeepsEveryCorner) {
   const size_t first = corner_count(*unlimited, scene);
   EXPECT_GT(first, size_t(kTarget));
   EXPECT_EQ(corner_count(*unlimited, scene), first) << "no adaptation without a target";
+}
+
+TEST(Agast, BorderKeepsTheTargetDescribable) {
+  const cv::Mat scene = procedural_texture({640, 480}, 3);
+  auto agast = make_frontend("agast", {{"threshold", 5}, {"max_features", kTarget}});
+  std::vector<cv::KeyPoint> keypoints;
+  agast->detect(scene, keypoints);
+  ASSERT_EQ(keypoints.size(), size_t(kTarget));
+  const int border = 28;  // the default
+  for (const auto& k : keypoints) {
+    ASSERT_GE(k.pt.x, border);
+    ASSERT_GE(k.pt.y, border);
+    ASSERT_LT(k.pt.x, scene.cols - border);
+    ASSERT_LT(k.pt.y, scene.rows - border);
+  }
+  // BRIEF, whose patch needs 27 px, describes every one of them.
+  cv::Mat descriptors;
+  make_frontend("brief")->compute(scene, keypoints, descriptors);
+  EXPECT_EQ(keypoints.size(), size_t(kTarget));
+
+  auto edge_to_edge = make_frontend("agast", {{"threshold", 5}, {"max_features", 0}, {"border", 0}});
+  std::vector<cv::KeyPoint> all;
+  edge_to_edge->detect(scene, all);
+  const auto near_edge = std::count_if(all.begin(), all.end(), [&](const cv::KeyPoint& k) {
+    return k.pt.x < border || k.pt.y < border;
+  });
+  EXPECT_GT(near_edge, 0) << "border 0 reports corners at the edge";
 }
 
 }  // namespace
