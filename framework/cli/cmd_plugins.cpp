@@ -45,29 +45,13 @@ int plugins_command(int argc, char** argv) {
   if (args.has("action")) {
     if (args.get("action") != "show" || !args.has("name"))
       throw Error("expected 'bearnav plugins show NAME'");
-    const std::string name = args.get("name");
-    for (const auto& plugin : registry.plugins()) {
-      if (plugin.name != name) continue;
-      std::cout << plugin.name << " (" << to_string(plugin.kind) << " plugin, version "
-                << plugin.version << ")\n"
-                << plugin.summary << "\nfile: " << plugin.file.string()
-                << "\ndefault parameters:\n"
-                << dedented(plugin.default_params_text) << "\n";
-      return 0;
-    }
-    for (const auto& problem : registry.problems())
-      if (problem.name == name)
-        throw Error("plugin '" + name + "': " + problem.file.string() + ": " + problem.reason);
-    std::vector<std::string> names;
-    std::string installed;
-    for (const auto& plugin : registry.plugins()) {
-      names.push_back(plugin.name);
-      installed += (installed.empty() ? "" : ", ") + plugin.name;
-    }
-    const std::string suggestion = nearest(name, names);
-    throw Error("no plugin named '" + name + "'" +
-                (suggestion.empty() ? "" : " (did you mean '" + suggestion + "'?)") +
-                "; installed: " + (installed.empty() ? "none" : installed));
+    const PluginInfo& plugin = registry.find(args.get("name"));
+    std::cout << plugin.name << " (" << to_string(plugin.kind) << " plugin, version "
+              << plugin.version << ")\n"
+              << plugin.summary << "\nfile: " << plugin.file.string()
+              << "\ndefault parameters:\n"
+              << dedented(plugin.default_params_text) << "\n";
+    return 0;
   }
 
   std::cout << std::left << std::setw(14) << "NAME" << std::setw(9) << "KIND" << std::setw(9)

@@ -81,6 +81,12 @@ std::string strip_json_exception_prefix(const std::string& what) {
 
 }  // namespace
 
+std::string join(const std::vector<std::string>& items, const std::string& separator) {
+  std::string joined;
+  for (const auto& item : items) joined += (joined.empty() ? "" : separator) + item;
+  return joined;
+}
+
 std::string nearest(const std::string& word, const std::vector<std::string>& choices) {
   std::string best;
   size_t best_distance = std::max<size_t>(2, word.size() / 3) + 1;
@@ -108,9 +114,7 @@ nlohmann::json merge_checked(const nlohmann::json& defaults, const nlohmann::jso
       std::string message = "unknown key";
       const std::string suggestion = nearest(key, valid);
       if (!suggestion.empty()) message += " (did you mean \"" + suggestion + "\"?)";
-      std::string list;
-      for (const auto& v : valid) list += (list.empty() ? "" : ", ") + v;
-      message += valid.empty() ? "; this object takes no keys" : "; valid keys: " + list;
+      message += valid.empty() ? "; this object takes no keys" : "; valid keys: " + join(valid);
       throw ParamError(here, message);
     }
     const bool opaque = std::find(opaque_keys.begin(), opaque_keys.end(), key) != opaque_keys.end();

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "bearnav/config.hpp"
 #include "bearnav/error.hpp"
 
 namespace bearnav {
@@ -89,9 +90,8 @@ std::string Params::one_of(const std::string& key, const std::vector<std::string
   const auto& v = at(key);
   if (v.is_string() && std::find(choices.begin(), choices.end(), v.get<std::string>()) != choices.end())
     return v.get<std::string>();
-  std::string list;
-  for (const auto& c : choices) list += (list.empty() ? "\"" : ", \"") + c + "\"";
-  throw ParamError(where(key), "expected one of " + list + ", got " + shown(v));
+  throw ParamError(where(key),
+                   "expected one of \"" + join(choices, "\", \"") + "\", got " + shown(v));
 }
 
 }  // namespace bearnav

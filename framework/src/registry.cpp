@@ -156,23 +156,33 @@ const PluginInfo& PluginRegistry::find(const std::string& name, PluginKind kind)
                   to_string(plugin.kind) + " plugin, not a " + to_string(kind) + " plugin");
     return plugin;
   }
+  throw_not_found(name, kind);
+}
+
+const PluginInfo& PluginRegistry::find(const std::string& name) const {
+  for (const auto& plugin : impl_->plugins)
+    if (plugin.name == name) return plugin;
+  throw_not_found(name, std::nullopt);
+}
+
+void PluginRegistry::throw_not_found(const std::string& name,
+                                     const std::optional<PluginKind>& kind) const {
   for (const auto& problem : impl_->problems)
     if (problem.name == name)
       throw Error("plugin '" + name + "': " + problem.file.string() + ": " + problem.reason);
 
   std::vector<std::string> installed;
   for (const auto& plugin : impl_->plugins)
-    if (plugin.kind == kind) installed.push_back(plugin.name);
-  std::string message = std::string("no ") + to_string(kind) + " plugin named '" + name + "'";
+    if (!kind || plugin.kind == *kind) installed.push_back(plugin.name);
+  std::string message = std::string("no ") + (kind ? std::string(to_string(*kind)) + " " : "") +
+                        "plugin named '" + name + "'";
   const std::string suggestion = nearest(name, installed);
   if (!suggestion.empty()) message += " (did you mean '" + suggestion + "'?)";
-  std::string list;
-  for (const auto& n : installed) list += (list.empty() ? "" : ", ") + n;
-  message += "; installed: " + (list.empty() ? std::string("none") : list);
+  message += "; installed: " + (installed.empty() ? std::string("none") : join(installed));
   if (installed.empty()) {
-    std::string where;
-    for (const auto& p : impl_->search_path) where += (where.empty() ? "" : ":") + p.string();
-    message += " (searched " + where + "; set BEARNAV_PLUGIN_PATH or plugin_paths)";
+    std::vector<std::string> searched;
+    for (const auto& p : impl_->search_path) searched.push_back(p.string());
+    message += " (searched " + join(searched, ":") + "; set BEARNAV_PLUGIN_PATH or plugin_paths)";
   }
   throw Error(message);
 }

@@ -60,6 +60,10 @@ BEARNAV_API nlohmann::json merge_checked(const nlohmann::json& defaults, const n
                                          const std::string& pointer,
                                          const std::vector<std::string>& opaque_keys = {});
 
+// "a, b, c": for the lists of valid choices that error messages name.
+BEARNAV_API std::string join(const std::vector<std::string>& items,
+                             const std::string& separator = ", ");
+
 // The valid choice closest to `word` by edit distance, or "" when none is close.
 BEARNAV_API std::string nearest(const std::string& word, const std::vector<std::string>& choices);
 

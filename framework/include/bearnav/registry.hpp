@@ -2,6 +2,7 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,8 @@ class BEARNAV_API PluginRegistry {
   // Throws Error: unknown name (listing the installed plugins of that kind and the nearest name),
   // a plugin of another kind, or the recorded problem of a broken file with that name.
   const PluginInfo& find(const std::string& name, PluginKind kind) const;
+  // The same, for a plugin of any kind.
+  const PluginInfo& find(const std::string& name) const;
 
   // Merges `params` over the plugin's defaults (unknown keys are a ParamError naming the nearest
   // valid key) and calls its factory. ParamError pointers are relative to `params`.
@@ -65,6 +68,9 @@ class BEARNAV_API PluginRegistry {
 
  private:
   [[noreturn]] void throw_wrong_interface(const std::string& name) const;
+  // The recorded problem of a broken file of that name, or the nearest installed names.
+  [[noreturn]] void throw_not_found(const std::string& name,
+                                    const std::optional<PluginKind>& kind) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -20,12 +20,9 @@ std::vector<std::string> mode_choices() {
 }  // namespace
 
 RepeatMode parse_repeat_mode(const std::string& text) {
-  std::string list;
-  for (const auto& [mode, name] : mode_names()) {
+  for (const auto& [mode, name] : mode_names())
     if (name == text) return mode;
-    list += (list.empty() ? "" : ", ") + name;
-  }
-  throw Error("repeat mode \"" + text + "\": expected one of " + list);
+  throw Error("repeat mode \"" + text + "\": expected one of " + join(mode_choices()));
 }
 
 std::string to_string(RepeatMode mode) {

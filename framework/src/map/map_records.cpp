@@ -1,5 +1,7 @@
 #include "map_records.hpp"
 
+#include "bearnav/config.hpp"
+
 #include <cstddef>
 #include <fstream>
 #include <sstream>
@@ -83,12 +85,12 @@ class ManifestReader {
   }
   int code(const std::string& pointer, const std::vector<std::pair<int, std::string>>& table) const {
     const std::string name = string(pointer);
-    std::string choices;
+    std::vector<std::string> choices;
     for (const auto& [value, known] : table) {
       if (known == name) return value;
-      choices += (choices.empty() ? "" : ", ") + known;
+      choices.push_back(known);
     }
-    fail(pointer, "expected one of " + choices + ", got \"" + name + "\"");
+    fail(pointer, "expected one of " + join(choices) + ", got \"" + name + "\"");
   }
   [[noreturn]] void fail(const std::string& pointer, const std::string& problem) const {
     throw Error(file_ + ": " + pointer + ": " + problem);

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "bearnav/config.hpp"
 #include "bearnav/error.hpp"
 #include "bearnav/params.hpp"
 #include "shipped_paths.hpp"
@@ -47,8 +48,7 @@ std::vector<std::string> shipped_path_names() {
 
 PathScript resolve_path(const nlohmann::json& value, const std::string& pointer) {
   if (value.is_array()) return {"inline", parse_segments(value, pointer)};
-  std::string names;
-  for (const auto& name : shipped_path_names()) names += (names.empty() ? "" : ", ") + name;
+  const std::string names = bearnav::join(shipped_path_names());
   if (!value.is_string())
     throw ParamError(pointer, "expected the name of a shipped path (" + names +
                                   ") or a list of segments");
