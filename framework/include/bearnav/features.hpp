@@ -36,6 +36,17 @@ class BEARNAV_API FeatureFrontend : public Plugin {
                                   cv::Mat& descriptors);
 
   virtual DescriptorInfo descriptor_info() const;
+
+  // Pixels from the image border within which compute() drops keypoints; the pipeline passes it to
+  // the detector, so that a detector trimming to a feature count does not spend it on corners the
+  // descriptor throws away.
+  virtual int descriptor_border() const { return 0; }
+  // Keypoints closer than `pixels` to the border are not to be returned by detect().
+  virtual void set_detection_border(int pixels) { (void)pixels; }
+
+  // Forgets what was carried over from earlier frames (an adaptive threshold), so that the next
+  // image is processed as if it were the first.
+  virtual void reset() {}
 };
 
 }  // namespace bearnav

@@ -1,13 +1,16 @@
 #pragma once
 #include <nlohmann/json.hpp>
+#include <opencv2/core/version.hpp>
 
 #include "bearnav/export.hpp"
 
 namespace bearnav {
 
 // Raised whenever the layout of PluginDescriptor or of any plugin interface changes. A plugin built
-// against another value is refused at load time instead of crashing later.
-inline constexpr int kPluginAbiVersion = 1;
+// against another value is refused at load time instead of crashing later. Types of other libraries
+// cross the boundary too (cv::Mat, nlohmann::json, std::string), so PluginBuild records their
+// versions as the plugin saw them at compile time.
+inline constexpr int kPluginAbiVersion = 2;
 
 enum class PluginKind { Feature, Voting, Robot };
 BEARNAV_API const char* to_string(PluginKind kind);
@@ -29,9 +32,24 @@ struct PluginDescriptor {
   const char* default_params_json;  // a JSON object; // comments document the parameters
   // Receives the user's parameters merged over the defaults; throws ParamError on a bad value.
   Plugin* (*create)(const nlohmann::json& params);
+  // A JSON array naming the parameters that may differ between the teach and the repeat without
+  // changing what a descriptor means (a feature count, a detection threshold); every other
+  // parameter must be equal for a map to be repeated. nullptr: none may differ.
+  const char* tunable_params = nullptr;
+};
+
+// What the plugin was compiled against, filled in by BEARNAV_EXPORT_PLUGIN in the plugin's own
+// translation unit, so the host can refuse a plugin built with an incompatible library.
+struct PluginBuild {
+  int abi_version;
+  const char* opencv_version;  // CV_VERSION
+  int json_major;
+  int json_minor;
+  int json_patch;
 };
 
 inline constexpr const char* kPluginDescriptorSymbol = "bearnav_plugin_descriptor";
+inline constexpr const char* kPluginBuildSymbol = "bearnav_plugin_build";
 
 }  // namespace bearnav
 
@@ -40,4 +58,11 @@ inline constexpr const char* kPluginDescriptorSymbol = "bearnav_plugin_descripto
   extern "C" __attribute__((visibility("default"))) const ::bearnav::PluginDescriptor*      \
       bearnav_plugin_descriptor() {                                                          \
     return &(descriptor_object);                                                             \
+  }                                                                                          \
+  extern "C" __attribute__((visibility("default"))) const ::bearnav::PluginBuild*           \
+      bearnav_plugin_build() {                                                               \
+    static const ::bearnav::PluginBuild build{                                               \
+        ::bearnav::kPluginAbiVersion, CV_VERSION, NLOHMANN_JSON_VERSION_MAJOR,               \
+        NLOHMANN_JSON_VERSION_MINOR, NLOHMANN_JSON_VERSION_PATCH};                           \
+    return &build;                                                                           \
   }
