@@ -32,7 +32,7 @@ Timing time_steps(const bearnav::Config& config, int steps, double period) {
     if (!command || command->finished) break;
     robot->command_velocity(command->velocity);
     robot->advance(period);
-    const cv::Mat frame = robot->camera_image();
+    const cv::Mat frame = robot->camera_frame().image;
     times.push_back(std::chrono::duration<double, std::milli>(Clock::now() - start).count());
     if (frame.empty()) throw bearnav::Error("the robot gave no camera frame");
   }

@@ -60,9 +60,10 @@ int demo_command(int argc, char** argv) {
   std::cout << std::fixed << std::setprecision(2) << "taught " << taught.path_length << " m: "
             << taught.local_maps << " local maps\n";
 
+  RunHooks hooks;
+  hooks.stop = stop_on_interrupt();
   const ClosedLoopRecord record =
-      repeat_and_evaluate(repeat_config, registry, map, repeat_settings(repeat_config),
-                          stop_on_interrupt());
+      repeat_and_evaluate(repeat_config, registry, map, repeat_settings(repeat_config), hooks);
   std::cout << std::setprecision(3);
   for (std::size_t loop = 0; loop < record.loop_errors.size(); ++loop)
     std::cout << (loop == 0 ? "start    " : "loop " + std::to_string(loop) + (loop < 10 ? "   " : "  "))

@@ -33,13 +33,14 @@ int repeat_command(int argc, char** argv) {
   std::unique_ptr<TelemetryWriter> telemetry;
   if (args.has("telemetry")) telemetry = std::make_unique<TelemetryWriter>(args.get("telemetry"));
   std::vector<TelemetryRecord> steps;
-  const RepeatResult result = repeat_from_config(
-      config, registry, map, settings,
-      [&](const TelemetryRecord& step) {
-        if (telemetry) telemetry->write(step);
-        steps.push_back(step);
-      },
-      stop_on_interrupt());
+  RunHooks hooks;
+  hooks.stop = stop_on_interrupt();
+  hooks.on_status = [](const std::string& line) { std::cerr << line << std::endl; };
+  hooks.on_step = [&](const StepSnapshot& snapshot) {
+    if (telemetry) telemetry->write(*snapshot.record);
+    steps.push_back(*snapshot.record);
+  };
+  const RepeatResult result = repeat_from_config(config, registry, map, settings, hooks);
 
   std::cout << std::fixed << std::setprecision(3) << "repeated " << result.loops.size() << " of "
             << settings.traversals << " traversals of " << map.length() << " m ("
@@ -55,6 +56,8 @@ int repeat_command(int argc, char** argv) {
                 << record.loop_errors[loop].lateral << ")\n";
   }
   if (result.interrupted) std::cout << "repeat interrupted\n";
+  if (result.overruns > 0)
+    std::cout << "control overruns: " << result.overruns << " periods missed\n";
   if (result.stalled)
     std::cout << "repeat stopped: no progress along the path for /repeat/stall_timeout s\n";
   if (telemetry) std::cout << "telemetry: " << args.get("telemetry") << "\n";

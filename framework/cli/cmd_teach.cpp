@@ -18,14 +18,18 @@ int teach_command(int argc, char** argv) {
   if (!args.parse(argc, argv)) return 0;
   const Config config = Config::load(args.get("config"));
   const PluginRegistry registry = make_registry(config);
-  const TeachResult result =
-      teach_from_config(config, registry, args.get("map"), stop_on_interrupt());
+  RunHooks hooks;
+  hooks.stop = stop_on_interrupt();
+  hooks.on_status = [](const std::string& line) { std::cerr << line << std::endl; };
+  const TeachResult result = teach_from_config(config, registry, args.get("map"), hooks);
   std::cout << std::fixed << std::setprecision(2) << "taught " << result.path_length << " m in "
             << result.duration << " s: " << result.local_maps << " local maps, "
             << result.profile_entries << " profile entries -> " << args.get("map") << "\n";
   if (result.interrupted) std::cout << "teach interrupted; the map holds the path so far\n";
   if (result.timed_out)
     std::cout << "teach stopped after /teach/max_duration; the map holds the path so far\n";
+  if (result.overruns > 0)
+    std::cout << "control overruns: " << result.overruns << " periods missed\n";
   return 0;
 }
 

@@ -118,5 +118,10 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::cerr << "bearnav " << name << ": " << e.what() << "\n";
     return 3;
+  } catch (...) {
+    // Caught so that the stack unwinds: an uncaught exception may skip the destructors that stop
+    // the robot.
+    std::cerr << "bearnav " << name << ": unknown error\n";
+    return 3;
   }
 }

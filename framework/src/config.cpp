@@ -26,9 +26,16 @@ const char* const kDefaultConfig = R"json({
   "robot": {"name": "sim", "params": {}},
   // map_spacing: metres between local maps; control_period: s per step; max_duration: s of robot time
   "teach": {"map_spacing": 0.2, "control_period": 0.1, "max_duration": 3600},
-  // mode: profile+vision|profile|vision; gain: rad/s per rad of bearing; max_correction: rad/s
+  // mode: profile+vision|profile|vision; gain: rad/s per rad of bearing; max_correction: rad/s;
+  // max_*: limits every command is clamped to (m/s, rad/s, m/s^2, rad/s^2), 0: the robot's own
   "repeat": {"mode": "profile+vision", "gain": 1.0, "max_correction": 1.0, "traversals": 1,
-             "control_period": 0.1, "vision_only_speed": 0.3, "stall_timeout": 30},
+             "control_period": 0.1, "vision_only_speed": 0.3, "stall_timeout": 30,
+             "max_linear": 0, "max_angular": 0, "max_linear_accel": 0, "max_angular_accel": 0},
+  // Seconds. startup: wait for the first odometry and frame; sensor: odometry older than this
+  // stops the robot; camera: an older frame is not aligned; camera_stop: an older frame stops the
+  // robot; max_overrun_periods: a step this many control periods late stops a live robot.
+  "safety": {"startup_timeout": 10, "sensor_timeout": 0.5, "camera_timeout": 0.5,
+             "camera_stop_timeout": 2.0, "max_overrun_periods": 3},
   // thumbnail_width: px of the greyscale thumbnail per local map (0: none); fsync: crash-safe commits
   "map": {"thumbnail_width": 64, "fsync": true}
 })json";

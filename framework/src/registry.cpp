@@ -100,13 +100,21 @@ struct PluginRegistry::Impl {
       add_problem(file, "its default parameters are not a JSON object");
       return;
     }
+    std::vector<std::string> tunable;
+    try {
+      if (descriptor->tunable_params)
+        tunable = nlohmann::json::parse(descriptor->tunable_params).get<std::vector<std::string>>();
+    } catch (const std::exception& e) {
+      add_problem(file, std::string("its tunable_params are not a JSON list of names: ") + e.what());
+      return;
+    }
     const std::string name = descriptor->name;
     auto same_name = [&](const PluginInfo& p) { return p.name == name; };
     if (std::any_of(plugins.begin(), plugins.end(), same_name)) return;  // shadowed, as on PATH
     plugins.push_back({name, descriptor->kind, descriptor->version ? descriptor->version : "",
                        descriptor->summary ? descriptor->summary : "", defaults,
                        descriptor->default_params_json ? descriptor->default_params_json : "{}",
-                       file});
+                       tunable, file});
     libraries.push_back(library);
     descriptors.push_back(descriptor);
   }

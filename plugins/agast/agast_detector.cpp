@@ -75,6 +75,7 @@ const bearnav::PluginDescriptor kAgastDescriptor{
       "border": 28   // px; corners nearer the image edge are not reported (BRIEF needs 27)
     })",
     &create_agast,
+    R"(["threshold", "nonmax", "type", "max_features", "border"])",
 };
 
 }  // namespace

@@ -88,6 +88,7 @@ const bearnav::PluginDescriptor kOrbDescriptor{
       "upright": false  // true: every keypoint's angle is 0, so the BRIEF pattern is not rotated
     })",
     &create_orb,
+    R"(["max_features", "fast_threshold", "edge_threshold", "score"])",
 };
 
 }  // namespace

@@ -109,6 +109,7 @@ const bearnav::PluginDescriptor kSurfDescriptor{
       "threads": 1
     })",
     &create_surf,
+    R"(["hessian_threshold", "octaves", "layers", "max_features", "threads"])",
 };
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "fake_robot.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "bearnav/synthetic.hpp"
@@ -18,11 +19,13 @@ void FakeRobot::advance(double dt) {
   if (after_step) after_step(++steps_);
 }
 
-cv::Mat FakeRobot::camera_image() {
+CameraFrame FakeRobot::camera_frame() {
   // Turning left (theta > 0) moves the scene to the right in the image.
   const double focal = kWidth / kFov;
-  const int left = static_cast<int>(std::lround(1.5 * kWidth - pose_.theta * focal));
-  return panorama_(cv::Rect(left, 0, kWidth, kHeight)).clone();
+  // Beyond the panorama's 3.2 rad the view stops turning, which no test relies on.
+  const int left = std::clamp(static_cast<int>(std::lround(1.5 * kWidth - pose_.theta * focal)), 0,
+                              panorama_.cols - kWidth);
+  return {panorama_(cv::Rect(left, 0, kWidth, kHeight)).clone(), time_};
 }
 
 std::optional<OperatorCommand> FakeRobot::operator_command() {

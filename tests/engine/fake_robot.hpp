@@ -17,13 +17,17 @@ class FakeRobot : public RobotBackend {
   FakeRobot(std::vector<Segment> path, Pose2D start = {});
 
   bool simulated() const override { return true; }
+  double now() const override { return time_; }
   void advance(double dt) override;
   CameraInfo camera_info() const override { return {kWidth, kHeight, kFov}; }
-  cv::Mat camera_image() override;
-  Odometry odometry() override { return {pose_, distance_, time_}; }
+  CameraFrame camera_frame() override;
+  std::optional<Odometry> odometry() override { return Odometry{pose_, distance_, time_}; }
   void command_velocity(const Velocity& velocity) override { command_ = velocity; }
   std::optional<OperatorCommand> operator_command() override;
   std::optional<Pose2D> ground_truth() override { return pose_; }
+  std::optional<VelocityLimits> velocity_limits() const override {
+    return VelocityLimits{10.0, 10.0, 1000.0, 1000.0};
+  }
 
   // Called after every advance(); tests use it to interrupt or kill a teach.
   std::function<void(int step)> after_step;

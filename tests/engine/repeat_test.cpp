@@ -20,7 +20,7 @@ Map teach_straight(const fs::path& dir, const Config& config) {
   TeachSettings settings;
   settings.write.fsync = false;
   {
-    MapWriter writer(dir, describe_map(config, *pipeline, robot, settings), settings.write);
+    MapWriter writer(dir, describe_map(config, test::build_registry(), *pipeline, robot, settings), settings.write);
     teach(robot, *pipeline, writer, settings);
   }
   return Map::load(dir);
@@ -39,8 +39,9 @@ RepeatRun repeat_from(const Map& map, const Pose2D& start, RepeatMode mode, int 
   settings.mode = mode;
   settings.traversals = traversals;
   RepeatRun run;
-  run.result = repeat(robot, aligner, map, settings,
-                      [&](const TelemetryRecord& step) { run.steps.push_back(step); });
+  RunHooks hooks;
+  hooks.on_step = [&](const StepSnapshot& step) { run.steps.push_back(*step.record); };
+  run.result = repeat(robot, aligner, map, settings, hooks);
   run.end = *robot.ground_truth();
   return run;
 }

@@ -20,7 +20,7 @@ std::shared_ptr<FeaturePipeline> orb_pipeline() {
 MapWriter new_writer(const fs::path& dir, const FeaturePipeline& pipeline, RobotBackend& robot,
                      bool fsync = false) {
   TeachSettings settings;
-  MapManifest manifest = describe_map(Config::builtin_default(), pipeline, robot, settings);
+  MapManifest manifest = describe_map(Config::builtin_default(), test::build_registry(), pipeline, robot, settings);
   return MapWriter(dir, manifest, {fsync});
 }
 
@@ -64,7 +64,9 @@ TEST(Teach, StopFlagEndsTheTeachAndKeepsThePathSoFar) {
   robot.after_step = [&](int step) { if (step == 30) stop = true; };  // at 0.6 m
   const auto pipeline = orb_pipeline();
   MapWriter writer = new_writer(temp.path() / "map", *pipeline, robot);
-  const TeachResult result = teach(robot, *pipeline, writer, TeachSettings{}, &stop);
+  RunHooks hooks;
+  hooks.stop = &stop;
+  const TeachResult result = teach(robot, *pipeline, writer, TeachSettings{}, hooks);
   EXPECT_TRUE(result.interrupted);
   const Map map = Map::load(temp.path() / "map");
   EXPECT_NEAR(map.length(), 0.6, 0.021);

@@ -284,22 +284,26 @@ TEST_F(Ros2Robot, ReceivesOdometryPoseAndStamp) {
   ASSERT_TRUE(wait_for([&] { return matched_reader(odom); }));
   const double matched_ms = since(created) * 1e3;
 
-  EXPECT_EQ(robot->odometry().stamp, 0.0);
+  EXPECT_FALSE(robot->odometry().has_value()) << "no odometry before the first message";
   const auto first = odometry_message(1.5, -2.0, 0.75, 12.5);
   ASSERT_EQ(dds_write(odom, &first), DDS_RETCODE_OK);
-  ASSERT_TRUE(advance_until(*robot, [&] { return robot->odometry().stamp > 0; }));
+  ASSERT_TRUE(advance_until(*robot, [&] { return robot->odometry().has_value(); }));
   const double first_sample_ms = since(created) * 1e3;
-  bearnav::Odometry odometry = robot->odometry();
+  bearnav::Odometry odometry = *robot->odometry();
   EXPECT_NEAR(odometry.pose.x, 1.5, 1e-12);
   EXPECT_NEAR(odometry.pose.y, -2.0, 1e-12);
   EXPECT_NEAR(odometry.pose.theta, 0.75, 1e-12);
-  EXPECT_NEAR(odometry.stamp, 12.5, 1e-9);
+  // Stamps are receipt times on the backend's own clock, not the sender's header stamp, so that
+  // ages compare like with like whatever the robot's clock says.
+  EXPECT_GT(odometry.stamp, 0.0);
+  EXPECT_LE(odometry.stamp, robot->now());
+  EXPECT_LT(robot->now() - odometry.stamp, 1.0);
   EXPECT_EQ(odometry.distance, 0.0);
 
   const auto second = odometry_message(2.5, -2.0, -3.0, 13.0);
   ASSERT_EQ(dds_write(odom, &second), DDS_RETCODE_OK);
-  ASSERT_TRUE(advance_until(*robot, [&] { return robot->odometry().stamp >= 13.0; }));
-  odometry = robot->odometry();
+  ASSERT_TRUE(advance_until(*robot, [&] { return robot->odometry().value_or(bearnav::Odometry{}).pose.x == 2.5; }));
+  odometry = *robot->odometry();
   EXPECT_NEAR(odometry.pose.theta, -3.0, 1e-12);
   EXPECT_NEAR(odometry.distance, 1.0, 1e-12);
   EXPECT_FALSE(robot->simulated());
@@ -318,7 +322,10 @@ TEST_F(Ros2Robot, DistanceAccumulatesAlongThePathAndNotWithJitter) {
     stamp += 0.01;
     const auto message = odometry_message(x, y, 0.0, stamp);
     ASSERT_EQ(dds_write(odom, &message), DDS_RETCODE_OK);
-    ASSERT_TRUE(advance_until(*robot, [&] { return robot->odometry().stamp >= stamp - 1e-9; }));
+    ASSERT_TRUE(advance_until(*robot, [&] {
+      const auto seen = robot->odometry();
+      return seen && seen->pose.x == x && seen->pose.y == y;
+    }));
   };
 
   // A half circle of radius 1 m in 5 mm steps, slower than the deadband per sample.
@@ -327,7 +334,7 @@ TEST_F(Ros2Robot, DistanceAccumulatesAlongThePathAndNotWithJitter) {
     const double angle = M_PI * i / arc_steps;
     drive_to(std::sin(angle), 1.0 - std::cos(angle));
   }
-  const double after_arc = robot->odometry().distance;
+  const double after_arc = robot->odometry().value_or(bearnav::Odometry{}).distance;
   EXPECT_NEAR(after_arc, M_PI, 0.011);
 
   // Standing still at (0, 2) with +-4 mm of odometry noise.
@@ -342,12 +349,12 @@ TEST_F(Ros2Robot, DistanceAccumulatesAlongThePathAndNotWithJitter) {
     last_y = y;
     drive_to(x, y);
   }
-  const double after_jitter = robot->odometry().distance;
+  const double after_jitter = robot->odometry().value_or(bearnav::Odometry{}).distance;
   EXPECT_EQ(after_jitter, after_arc);
   EXPECT_GT(naive_sum, 0.5);  // what summing every increment would have made of standing still
 
   for (int i = 1; i <= 50; ++i) drive_to(-0.01 * i, 2.0);
-  EXPECT_NEAR(robot->odometry().distance - after_arc, 0.5, 0.011);
+  EXPECT_NEAR(robot->odometry().value_or(bearnav::Odometry{}).distance - after_arc, 0.5, 0.011);
   std::printf("[ros2] half circle pi m -> %.4f m; 300 jitter samples (naive sum %.3f m) -> +%.4f m\n",
               after_arc, naive_sum, after_jitter - after_arc);
 }
@@ -360,7 +367,7 @@ TEST_F(Ros2Robot, ReceivesImagesInEachEncoding) {
   const auto robot = make_robot(
       {{"domain_id", 84}, {"camera", {{"width", width}, {"height", height}, {"hfov_deg", 70.0}}}});
   ASSERT_TRUE(wait_for([&] { return matched_reader(camera); }));
-  EXPECT_TRUE(robot->camera_image().empty());
+  EXPECT_TRUE(robot->camera_frame().image.empty());
   EXPECT_EQ(robot->camera_info().width, width);
   EXPECT_NEAR(robot->camera_info().horizontal_fov_rad, 70.0 * M_PI / 180.0, 1e-12);
 
@@ -390,10 +397,10 @@ TEST_F(Ros2Robot, ReceivesImagesInEachEncoding) {
     const auto message = image_message(width, height, c.encoding, pixels, step);
     ASSERT_EQ(dds_write(camera, &message), DDS_RETCODE_OK);
     ASSERT_TRUE(advance_until(*robot, [&] {
-      const cv::Mat image = robot->camera_image();
+      const cv::Mat image = robot->camera_frame().image;
       return image.type() == expected.type() && image.size() == expected.size();
     })) << c.encoding;
-    const cv::Mat image = robot->camera_image();
+    const cv::Mat image = robot->camera_frame().image;
     EXPECT_EQ(cv::norm(image, expected, cv::NORM_INF), 0.0) << c.encoding;
   }
 }
@@ -441,13 +448,13 @@ TEST_F(Ros2Robot, StreamsVgaFramesAt30Hz) {
     const auto message = image_message(640, 480, "mono8", pixels, 640);
     ASSERT_EQ(dds_write(camera, &message), DDS_RETCODE_OK);
     ASSERT_TRUE(advance_until(*robot, [&] {
-      const cv::Mat image = robot->camera_image();
+      const cv::Mat image = robot->camera_frame().image;
       return !image.empty() && image.at<uint8_t>(479, 639) == frame;
     })) << "frame " << frame;
     latency_ms.push_back(since(period_start) * 1e3);
     std::this_thread::sleep_until(period_start + std::chrono::microseconds(33333));
   }
-  std::printf("[ros2] 640x480 mono8 at 30 Hz, write -> camera_image(): p50 %.2f ms, max %.2f ms\n",
+  std::printf("[ros2] 640x480 mono8 at 30 Hz, write -> camera_frame().image: p50 %.2f ms, max %.2f ms\n",
               percentile(latency_ms, 0.5), percentile(latency_ms, 1.0));
 }
 
@@ -596,7 +603,7 @@ TEST_F(Ros2Robot, TalksToARobotInAnotherProcessOverLoopback) {
   // Commands sent before discovery completes are lost (VOLATILE), so repeat until one echoes.
   const bool echoed = ask_until(
       *robot, [&] { robot->command_velocity({0.001, 0.0}); },
-      [&] { return robot->odometry().pose.x == 0.001; }, 0.05);
+      [&] { return robot->odometry().value_or(bearnav::Odometry{}).pose.x == 0.001; }, 0.05);
   const double discovery_ms = since(created) * 1e3;
   if (!echoed) {
     reap();
@@ -608,20 +615,20 @@ TEST_F(Ros2Robot, TalksToARobotInAnotherProcessOverLoopback) {
     const double v = 0.01 * i;
     const auto sent = Clock::now();
     robot->command_velocity({v, 0.0});
-    const bool back = advance_until(*robot, [&] { return robot->odometry().pose.x == v; });
+    const bool back = advance_until(*robot, [&] { return robot->odometry().value_or(bearnav::Odometry{}).pose.x == v; });
     if (!back) break;
     round_trip_ms.push_back(since(sent) * 1e3);
     std::this_thread::sleep_until(sent + std::chrono::milliseconds(10));
   }
   EXPECT_EQ(round_trip_ms.size(), 100u) << "a command or its echo was lost";
-  EXPECT_NEAR(robot->odometry().distance, 1.0 - 0.001, 1e-9);
+  EXPECT_NEAR(robot->odometry().value_or(bearnav::Odometry{}).distance, 1.0 - 0.001, 1e-9);
 
   // Frames travel BEST_EFFORT as from a camera driver, so a lost one is asked for again.
   const auto frame_asked = Clock::now();
   const bool framed = ask_until(
       *robot, [&] { robot->command_velocity({0.0, 2.0}); },
       [&] {
-        const cv::Mat image = robot->camera_image();
+        const cv::Mat image = robot->camera_frame().image;
         return !image.empty() && image.at<uint8_t>(479, 639) == 77;
       },
       0.3);

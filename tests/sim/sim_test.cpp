@@ -70,8 +70,8 @@ TEST(SimKinematics, StraightSegmentEndsWhereCommanded) {
   EXPECT_NEAR(pose.x, 2.0, 1e-6);
   EXPECT_NEAR(pose.y, 0.0, 1e-9);
   EXPECT_NEAR(pose.theta, 0.0, 1e-9);
-  EXPECT_NEAR(robot->odometry().distance, 2.0, 1e-6);
-  EXPECT_NEAR(robot->odometry().pose.x, 2.0, 1e-6);
+  EXPECT_NEAR(robot->odometry()->distance, 2.0, 1e-6);
+  EXPECT_NEAR(robot->odometry()->pose.x, 2.0, 1e-6);
 }
 
 TEST(SimKinematics, CircleClosesOnItself) {
@@ -84,7 +84,7 @@ TEST(SimKinematics, CircleClosesOnItself) {
   EXPECT_NEAR(pose.x, 0.0, 1e-4);
   EXPECT_NEAR(pose.y, 0.0, 1e-4);
   EXPECT_NEAR(pose.theta, 2 * CV_PI, 1e-4);
-  EXPECT_NEAR(robot->odometry().distance, 2 * CV_PI, 1e-4);
+  EXPECT_NEAR(robot->odometry()->distance, 2 * CV_PI, 1e-4);
 }
 
 TEST(SimKinematics, OdometryDriftGrowsWithScaleError) {
@@ -95,7 +95,7 @@ TEST(SimKinematics, OdometryDriftGrowsWithScaleError) {
     drive(*robot, {0.0, 0.0}, 1.0, 10);
     const Pose2D truth = *robot->ground_truth();
     EXPECT_NEAR(truth.x, 5.0, 1e-6) << "the odometry error must not move the robot";
-    drift.push_back(std::hypot(robot->odometry().pose.x - truth.x, robot->odometry().pose.y - truth.y));
+    drift.push_back(std::hypot(robot->odometry()->pose.x - truth.x, robot->odometry()->pose.y - truth.y));
   }
   EXPECT_LT(drift[0], 1e-6);
   EXPECT_NEAR(drift[1], 0.10, 1e-4);
@@ -106,21 +106,21 @@ TEST(SimKinematics, HeadingNoiseMakesOdometryDriftButNotTheRobot) {
   auto robot = make_robot(ideal({{"odometry", {{"heading_noise", 0.05}}}}));
   drive(*robot, {0.5, 0.0}, 20.0, 200);
   EXPECT_NEAR(robot->ground_truth()->y, 0.0, 1e-9);
-  EXPECT_GT(std::abs(robot->odometry().pose.y), 0.01);
+  EXPECT_GT(std::abs(robot->odometry()->pose.y), 0.01);
 }
 
 TEST(SimKinematics, TravelledDistanceDoesNotGrowWhileStopped) {
   auto robot = make_robot(json::object());  // the default, noisy odometry
   drive(*robot, {0.4, 0.2}, 3.0, 30);
   drive(*robot, {0.0, 0.0}, 1.0, 10);
-  const auto stopped = robot->odometry();
+  const auto stopped = *robot->odometry();
   const Pose2D truth = *robot->ground_truth();
   ASSERT_GT(stopped.distance, 0.8);
   drive(*robot, {0.0, 0.0}, 30.0, 300);
-  EXPECT_EQ(robot->odometry().distance, stopped.distance);
-  EXPECT_EQ(robot->odometry().pose.x, stopped.pose.x);
+  EXPECT_EQ(robot->odometry()->distance, stopped.distance);
+  EXPECT_EQ(robot->odometry()->pose.x, stopped.pose.x);
   EXPECT_EQ(robot->ground_truth()->x, truth.x);
-  EXPECT_GT(robot->odometry().stamp, stopped.stamp + 29.9);
+  EXPECT_GT(robot->odometry()->stamp, stopped.stamp + 29.9);
 }
 
 TEST(SimKinematics, SpeedAndAccelerationLimitsHold) {
@@ -135,13 +135,13 @@ TEST(SimKinematics, SpeedAndAccelerationLimitsHold) {
   double top_speed = 0.0;
   for (int i = 0; i < 100; ++i) {
     robot->advance(dt);
-    const double speed = (robot->odometry().distance - previous_distance) / dt;
+    const double speed = (robot->odometry()->distance - previous_distance) / dt;
     const double turn_rate = (robot->ground_truth()->theta - previous_theta) / dt;
     EXPECT_LE(speed, 0.8 + 1e-9);
     EXPECT_LE(turn_rate, 1.5 + 1e-9);
     EXPECT_LE(speed - previous_speed, 0.5 * dt + 1e-9) << "step " << i;
     top_speed = std::max(top_speed, speed);
-    previous_distance = robot->odometry().distance;
+    previous_distance = robot->odometry()->distance;
     previous_theta = robot->ground_truth()->theta;
     previous_speed = speed;
   }
@@ -153,8 +153,8 @@ TEST(SimRobot, StartsAtTheOffsetWhileOdometryStartsAtZero) {
   EXPECT_DOUBLE_EQ(robot->ground_truth()->x, 0.9);
   EXPECT_DOUBLE_EQ(robot->ground_truth()->y, 0.8);
   EXPECT_DOUBLE_EQ(robot->ground_truth()->theta, 0.1);
-  EXPECT_EQ(robot->odometry().pose.x, 0.0);
-  EXPECT_EQ(robot->odometry().distance, 0.0);
+  EXPECT_EQ(robot->odometry()->pose.x, 0.0);
+  EXPECT_EQ(robot->odometry()->distance, 0.0);
   EXPECT_TRUE(robot->simulated());
 }
 
@@ -164,7 +164,7 @@ TEST(SimRobot, CameraInfoComesFromTheParams) {
   EXPECT_EQ(camera.width, 400);
   EXPECT_EQ(camera.height, 300);
   EXPECT_NEAR(camera.horizontal_fov_rad, CV_PI / 3, 1e-12);
-  const cv::Mat image = robot->camera_image();
+  const cv::Mat image = robot->camera_frame().image;
   EXPECT_EQ(image.size(), cv::Size(400, 300));
   EXPECT_EQ(image.type(), CV_8UC1);
 }
@@ -174,7 +174,7 @@ TEST(SimRobot, CameraInfoComesFromTheParams) {
 TEST(SimCamera, TurningShiftsTheImageByFocalTimesAngle) {
   for (const double turn_rate : {0.2, -0.3}) {
     auto robot = make_robot(ideal({{"start_offset", {{"x", 0.0}, {"y", 0.0}, {"theta", 0.7}}}}));
-    const cv::Mat before = robot->camera_image();
+    const cv::Mat before = robot->camera_frame().image;
     const double theta_before = robot->ground_truth()->theta;
     drive(*robot, {0.0, turn_rate}, 0.2, 2);
     drive(*robot, {0.0, 0.0}, 0.5, 5);
@@ -184,7 +184,7 @@ TEST(SimCamera, TurningShiftsTheImageByFocalTimesAngle) {
     ASSERT_GT(std::abs(expected), 10.0) << "the test needs a shift well above a pixel";
     ASSERT_LT(std::abs(expected), 0.1 * before.cols) << "keep 90% overlap";
 
-    const cv::Mat after = robot->camera_image();
+    const cv::Mat after = robot->camera_frame().image;
     const cv::Rect centre(before.cols / 4, 0, before.cols / 2, before.rows);
     cv::Mat first, second, window;
     before(centre).convertTo(first, CV_64F);
@@ -206,30 +206,30 @@ TEST(SimCamera, FramesAlongThePathAreRichInFeatures) {
     robot->command_velocity(robot->operator_command()->velocity);
     robot->advance(0.1);
     if (++frames % 30 != 0) continue;  // every ~0.9 m along the 10 m oval
-    const cv::Mat image = robot->camera_image();
+    const cv::Mat image = robot->camera_frame().image;
     std::vector<cv::KeyPoint> orb_points, agast_points;
     orb->detect(image, orb_points);
     agast->detect(image, agast_points);
-    EXPECT_GT(orb_points.size(), 200u) << "at " << robot->odometry().distance << " m";
-    EXPECT_GT(agast_points.size(), 200u) << "at " << robot->odometry().distance << " m";
+    EXPECT_GT(orb_points.size(), 200u) << "at " << robot->odometry()->distance << " m";
+    EXPECT_GT(agast_points.size(), 200u) << "at " << robot->odometry()->distance << " m";
   }
   EXPECT_GT(frames, 300);
 }
 
 TEST(SimCamera, SameSeedRendersTheSameImageAndAnotherSeedAnother) {
   const json moved = {{"start_offset", {{"x", 0.3}, {"y", -0.2}, {"theta", 0.4}}}};
-  const cv::Mat first = make_robot(moved)->camera_image();
-  const cv::Mat again = make_robot(moved)->camera_image();
+  const cv::Mat first = make_robot(moved)->camera_frame().image;
+  const cv::Mat again = make_robot(moved)->camera_frame().image;
   json other = moved;
   other["world"]["seed"] = 2;
-  const cv::Mat elsewhere = make_robot(other)->camera_image();
+  const cv::Mat elsewhere = make_robot(other)->camera_frame().image;
   EXPECT_EQ(cv::norm(first, again, cv::NORM_L1), 0.0);
   EXPECT_GT(cv::norm(first, elsewhere, cv::NORM_L1) / first.total(), 10.0);
 }
 
 TEST(SimCamera, NightIsDarkAndLitAlongTheHeadlight) {
-  const cv::Mat day = make_robot(json::object())->camera_image();
-  const cv::Mat night = make_robot({{"appearance", {{"night", true}}}})->camera_image();
+  const cv::Mat day = make_robot(json::object())->camera_frame().image;
+  const cv::Mat night = make_robot({{"appearance", {{"night", true}}}})->camera_frame().image;
   EXPECT_LT(cv::mean(night)[0], 0.6 * cv::mean(day)[0]);
   // The near ground straight ahead is in the beam; the far scenery and sky at the top are not.
   const cv::Rect beam(day.cols / 3, day.rows - 20, day.cols / 3, 20);
@@ -241,11 +241,11 @@ TEST(SimCamera, NightIsDarkAndLitAlongTheHeadlight) {
 }
 
 TEST(SimCamera, AppearanceChangesTheImageAsConfigured) {
-  const cv::Mat plain = make_robot(json::object())->camera_image();
+  const cv::Mat plain = make_robot(json::object())->camera_frame().image;
   const cv::Mat brighter =
-      make_robot({{"appearance", {{"brightness", 20.0}}}})->camera_image();
+      make_robot({{"appearance", {{"brightness", 20.0}}}})->camera_frame().image;
   EXPECT_NEAR(cv::mean(brighter)[0] - cv::mean(plain)[0], 20.0, 2.0);
-  const cv::Mat flatter = make_robot({{"appearance", {{"contrast", 0.5}}}})->camera_image();
+  const cv::Mat flatter = make_robot({{"appearance", {{"contrast", 0.5}}}})->camera_frame().image;
   EXPECT_NEAR(spread(flatter) / spread(plain), 0.5, 0.02);
 
   const auto sharpness = [](const cv::Mat& image) {
@@ -253,20 +253,20 @@ TEST(SimCamera, AppearanceChangesTheImageAsConfigured) {
     cv::Laplacian(image, laplacian, CV_32F);
     return spread(laplacian);
   };
-  const cv::Mat blurred = make_robot({{"appearance", {{"blur", 2.0}}}})->camera_image();
+  const cv::Mat blurred = make_robot({{"appearance", {{"blur", 2.0}}}})->camera_frame().image;
   EXPECT_LT(sharpness(blurred), 0.5 * sharpness(plain));
 
-  const cv::Mat noisy = make_robot({{"appearance", {{"noise", 10.0}}}})->camera_image();
+  const cv::Mat noisy = make_robot({{"appearance", {{"noise", 10.0}}}})->camera_frame().image;
   cv::Mat difference;
   cv::subtract(noisy, plain, difference, cv::noArray(), CV_32F);
   EXPECT_NEAR(spread(difference), 10.0, 1.5);
 
   // Without objects only sky and ground are left: the top rows are a smooth gradient.
-  const cv::Mat empty = make_robot({{"appearance", {{"removed_fraction", 1.0}}}})->camera_image();
+  const cv::Mat empty = make_robot({{"appearance", {{"removed_fraction", 1.0}}}})->camera_frame().image;
   EXPECT_LT(sharpness(empty(cv::Rect(0, 0, empty.cols, empty.rows / 3))), 1.0);
   EXPECT_GT(sharpness(plain(cv::Rect(0, 0, plain.cols, plain.rows / 3))), 10.0);
   const cv::Mat some_moved =
-      make_robot({{"appearance", {{"moved_fraction", 0.5}}}})->camera_image();
+      make_robot({{"appearance", {{"moved_fraction", 0.5}}}})->camera_frame().image;
   EXPECT_GT(cv::norm(some_moved, plain, cv::NORM_L1) / plain.total(), 5.0);
 }
 
@@ -276,9 +276,9 @@ TEST(SimCamera, TexturesComeFromTheNamedImageFolder) {
   const auto black_fraction = [](const cv::Mat& image) {
     return 1.0 - cv::countNonZero(image) / double(image.total());
   };
-  const cv::Mat procedural = make_robot(json::object())->camera_image();
+  const cv::Mat procedural = make_robot(json::object())->camera_frame().image;
   const cv::Mat loaded =
-      make_robot({{"world", {{"texture_folder", folder.path().string()}}}})->camera_image();
+      make_robot({{"world", {{"texture_folder", folder.path().string()}}}})->camera_frame().image;
   // Sky and ground are never black, so black pixels are the walls of the loaded image.
   EXPECT_LT(black_fraction(procedural), 0.01);
   EXPECT_GT(black_fraction(loaded), 0.1);
@@ -286,11 +286,11 @@ TEST(SimCamera, TexturesComeFromTheNamedImageFolder) {
 
 TEST(SimCamera, RendersOnlyWhenThePoseChanged) {
   auto robot = make_robot({{"appearance", {{"noise", 5.0}}}});
-  const cv::Mat first = robot->camera_image();
+  const cv::Mat first = robot->camera_frame().image;
   // Fresh sensor noise would make a second render differ; the cached frame does not.
-  EXPECT_EQ(cv::norm(first, robot->camera_image(), cv::NORM_L1), 0.0);
+  EXPECT_EQ(cv::norm(first, robot->camera_frame().image, cv::NORM_L1), 0.0);
   drive(*robot, {0.3, 0.0}, 0.2, 2);
-  EXPECT_GT(cv::norm(first, robot->camera_image(), cv::NORM_L1), 0.0);
+  EXPECT_GT(cv::norm(first, robot->camera_frame().image, cv::NORM_L1), 0.0);
 }
 
 struct ShippedPath {
@@ -306,7 +306,7 @@ TEST_P(SimOperator, ReplaysTheClosedLoop) {
   teach(*robot, 0.1);
   const Pose2D end = *robot->ground_truth();
   // Within 1%: the robot rounds the sharp corners of the square a little.
-  EXPECT_NEAR(robot->odometry().distance, GetParam().length, 0.01 * GetParam().length);
+  EXPECT_NEAR(robot->odometry()->distance, GetParam().length, 0.01 * GetParam().length);
   EXPECT_NEAR(end.y, 0.0, 0.01) << "the robot follows the path, not beside it";
   EXPECT_NEAR(end.x, 0.0, 0.035) << "a loop ends where it started";
   EXPECT_NEAR(angle_difference(end.theta, 0.0), 0.0, 0.01);

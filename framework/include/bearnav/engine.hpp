@@ -11,6 +11,7 @@
 
 #include "bearnav/config.hpp"
 #include "bearnav/map.hpp"
+#include "bearnav/observer.hpp"
 #include "bearnav/pipeline.hpp"
 #include "bearnav/robot.hpp"
 
@@ -20,12 +21,27 @@ namespace bearnav {
 // travelled distance (the path profile) and a local map of image features every map_spacing
 // metres; repeating replays the profile and corrects only the heading from the image shift.
 
+// How the engine watches the robot; shared by teach and repeat. Ages are measured on the robot's
+// clock (RobotBackend::now()) against the stamps of what it received.
+struct SafetySettings {
+  double startup_timeout = 10.0;  // seconds to wait for the first odometry and camera frame
+  double sensor_timeout = 0.5;    // odometry older than this stops the robot and ends the run
+  double camera_timeout = 0.5;    // a frame older than this is not aligned (profile only)
+  double camera_stop_timeout = 2.0;  // a camera silent this long stops the robot and ends the run
+  // A live robot gets the last command re-sent every control period while a step runs long, and
+  // zero once a step has overrun this many periods.
+  int max_overrun_periods = 3;
+  // Commands are clamped to these; a zero takes the robot backend's own limit.
+  VelocityLimits limits;
+};
+
 struct TeachSettings {
   double map_spacing = 0.2;     // metres of odometric distance between local maps
   double control_period = 0.1;  // seconds per loop step
   double max_duration = 3600;   // seconds of robot time; ends a teach whose operator never stops
   int thumbnail_width = 64;     // pixels; 0 stores no thumbnails
   MapWriteOptions write;
+  SafetySettings safety;
 };
 
 enum class RepeatMode {
@@ -47,6 +63,7 @@ struct RepeatSettings {
   // Seconds of robot time without progress along the path after which the repeat gives up
   // (a profile that stops the robot, a robot held by an obstacle).
   double stall_timeout = 30.0;
+  SafetySettings safety;
 };
 
 // Reads the "teach", "repeat" and "map" sections; errors name the config file and pointer.
@@ -57,9 +74,21 @@ BEARNAV_API RepeatSettings repeat_settings(const Config& config);
 BEARNAV_API std::shared_ptr<RobotBackend> make_robot(const Config& config,
                                                      const PluginRegistry& registry);
 
-// What a new map records about how it was made.
-BEARNAV_API MapManifest describe_map(const Config& config, const FeaturePipeline& pipeline,
-                                     const RobotBackend& robot, const TeachSettings& settings);
+// What a new map records about how it was made: the frontend's plugins with their versions and
+// full parameters (the config's merged over the plugins' defaults).
+BEARNAV_API MapManifest describe_map(const Config& config, const PluginRegistry& registry,
+                                     const FeaturePipeline& pipeline, const RobotBackend& robot,
+                                     const TeachSettings& settings);
+
+// What a run reports besides its steps. Every hook is optional.
+struct RunHooks {
+  // After each step's command went out; also given to the robot's own observer().
+  std::function<void(const StepSnapshot&)> on_step;
+  // Progress and "waiting for ..." lines, one at a time, without a newline.
+  std::function<void(const std::string&)> on_status;
+  // Set (by a signal handler) to end the run at its next step, keeping what it recorded.
+  const std::atomic<bool>* stop = nullptr;
+};
 
 struct TeachResult {
   double path_length = 0.0;
@@ -68,32 +97,25 @@ struct TeachResult {
   std::size_t local_maps = 0;
   bool interrupted = false;  // stopped by the stop flag rather than by the operator
   bool timed_out = false;    // stopped by max_duration
+  int overruns = 0;          // control periods missed
 };
 
-// Drives the robot by its operator until the operator finishes, `stop` becomes true, or
+// A teach that ended without a path to repeat: no local map, or less than one map spacing.
+class BEARNAV_API NothingRecorded : public Error {
+ public:
+  using Error::Error;
+  ~NothingRecorded() override;
+};
+
+// Drives the robot by its operator until the operator finishes, the stop flag is set, or
 // max_duration passes, committing the map after every local map so that a teach killed at any
-// point leaves a loadable map. Throws Error when the backend has no operator.
+// point leaves a loadable map. The robot is stopped on every way out. Throws Error when the
+// backend has no operator, when a sensor stays silent (at startup or past its timeout), and when
+// the teach recorded no local map or a path shorter than one map spacing (the map is then left
+// incomplete).
 BEARNAV_API TeachResult teach(RobotBackend& robot, const FeaturePipeline& pipeline,
                               MapWriter& writer, const TeachSettings& settings,
-                              const std::atomic<bool>* stop = nullptr);
-
-// One control step of a repeat.
-struct TelemetryRecord {
-  double time = 0.0;      // seconds since the repeat started
-  int traversal = 0;      // 0-based loop number
-  double distance = 0.0;  // odometric distance along the path in this traversal
-  std::size_t map_index = 0;
-  int features = 0;  // in the current view
-  int matches = 0;
-  int votes = 0;  // matches that agree with the winning shift
-  bool conclusive = false;
-  double shift_px = 0.0;
-  double bearing_rad = 0.0;  // heading error seen by the camera, positive: turn left to fix
-  double correction = 0.0;   // rad/s added to the profile's angular velocity
-  Velocity command;
-  Pose2D odometry;
-  std::optional<Pose2D> ground_truth;
-};
+                              const RunHooks& hooks = {});
 
 // Where a traversal ended: the robot state when its distance reached the path length.
 struct LoopEnd {
@@ -108,26 +130,26 @@ struct RepeatResult {
   double duration = 0.0;
   bool interrupted = false;
   bool stalled = false;
+  int overruns = 0;  // control periods missed
 };
 
-using TelemetryCallback = std::function<void(const TelemetryRecord&)>;
-
 // Repeats the map's path `traversals` times from where the robot stands, taken as the path start.
-// Throws Error when the pipeline's descriptor differs from the map's.
+// The robot is stopped on every way out. Throws Error when the pipeline's descriptor differs from
+// the map's, and when a sensor stays silent (at startup or past its timeout).
 BEARNAV_API RepeatResult repeat(RobotBackend& robot, const Aligner& aligner, const Map& map,
-                                const RepeatSettings& settings,
-                                const TelemetryCallback& on_step = {},
-                                const std::atomic<bool>* stop = nullptr);
+                                const RepeatSettings& settings, const RunHooks& hooks = {});
 
 // The whole teach as the config describes it: robot, frontend, settings, a new map in `map_dir`.
+// A teach that fails before recording a local map removes the folder it made.
 BEARNAV_API TeachResult teach_from_config(const Config& config, const PluginRegistry& registry,
                                           const std::filesystem::path& map_dir,
-                                          const std::atomic<bool>* stop = nullptr);
+                                          const RunHooks& hooks = {});
 // The whole repeat as the config describes it, with `settings` (the config's, possibly changed).
+// Throws Error naming the parameter when the configured frontend's descriptor-affecting
+// parameters or plugin versions differ from the map's.
 BEARNAV_API RepeatResult repeat_from_config(const Config& config, const PluginRegistry& registry,
                                             const Map& map, const RepeatSettings& settings,
-                                            const TelemetryCallback& on_step = {},
-                                            const std::atomic<bool>* stop = nullptr);
+                                            const RunHooks& hooks = {});
 
 // Installs SIGINT and SIGTERM handlers (once) that set the returned flag, so that a teach or a
 // repeat ends at its next step and keeps what it recorded.
@@ -161,7 +183,7 @@ BEARNAV_API ClosedLoopRecord evaluate_closed_loop(const Map& map, std::vector<Te
 BEARNAV_API ClosedLoopRecord repeat_and_evaluate(const Config& config,
                                                  const PluginRegistry& registry, const Map& map,
                                                  const RepeatSettings& settings,
-                                                 const std::atomic<bool>* stop = nullptr);
+                                                 const RunHooks& hooks = {});
 // One row per loop: loop,longitudinal_m,lateral_m,error_m.
 BEARNAV_API void write_loop_errors_csv(const std::filesystem::path& file,
                                        const ClosedLoopRecord& record);

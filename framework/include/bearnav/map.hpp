@@ -14,7 +14,14 @@
 namespace bearnav {
 
 // A taught map is one folder: manifest.json plus profile.bin and local_maps.bin (maps/FORMAT.md).
-inline constexpr int kMapFormatVersion = 1;
+// Version 2 records each frontend plugin's version and full parameters; version 1 maps still load.
+inline constexpr int kMapFormatVersion = 2;
+inline constexpr int kOldestMapFormatVersion = 1;
+
+// Profile values beyond these are refused when a map loads: no robot this framework drives is
+// faster, and a corrupt or hand-edited value must not reach the motors.
+inline constexpr double kMaxProfileLinear = 20.0;   // m/s
+inline constexpr double kMaxProfileAngular = 20.0;  // rad/s
 
 // The operator's velocities from `distance` on, until the next entry.
 struct ProfileEntry {
@@ -37,8 +44,10 @@ struct LocalMap {
 struct MapManifest {
   int format_version = kMapFormatVersion;
   std::string frontend;  // pipeline name, "orb" or "agast+brief"
-  nlohmann::json detector = nlohmann::json::object();    // {"name", "params"}
-  nlohmann::json descriptor = nlohmann::json::object();  // {"name", "params"}
+  // {"name", "version", "params", "tunable"}: params complete (merged over the plugin's defaults)
+  // since format version 2; version 1 recorded only {"name", "params"} as the user wrote them.
+  nlohmann::json detector = nlohmann::json::object();
+  nlohmann::json descriptor = nlohmann::json::object();
   DescriptorInfo descriptor_info;
   CameraInfo camera;
   nlohmann::json robot = nlohmann::json::object();  // {"name", "params"}
@@ -104,6 +113,10 @@ class BEARNAV_API Map {
   // Throws Error, naming the map folder, when `pipeline` computes descriptors that cannot be
   // compared with the map's (another descriptor plugin, type, length or norm).
   void check_compatible(const FeaturePipeline& pipeline) const;
+  // Throws Error naming the plugin, the parameter and both values when `current` (describe_map of
+  // the repeat's config) runs another plugin version or differs in a parameter that is not
+  // tunable, since the descriptors would then not mean the same.
+  void check_same_frontend(const MapManifest& current) const;
 
  private:
   Map() = default;

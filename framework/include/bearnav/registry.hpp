@@ -17,6 +17,8 @@ struct PluginInfo {
   std::string summary;
   nlohmann::json default_params;
   std::string default_params_text;  // as the plugin wrote it, with its comments
+  // Parameters that may differ between teach and repeat (PluginDescriptor::tunable_params).
+  std::vector<std::string> tunable_params;
   std::filesystem::path file;
 };
 

@@ -35,22 +35,45 @@ const Pose2D& ground_truth_of(const LocalMap& local_map) {
 }  // namespace
 
 TeachResult teach_from_config(const Config& config, const PluginRegistry& registry,
-                              const std::filesystem::path& map_dir,
-                              const std::atomic<bool>* stop) {
+                              const std::filesystem::path& map_dir, const RunHooks& hooks) {
   const TeachSettings settings = teach_settings(config);
   const std::shared_ptr<FeaturePipeline> pipeline = make_pipeline(config, registry);
   const std::shared_ptr<RobotBackend> robot = make_robot(config, registry);
-  MapWriter writer(map_dir, describe_map(config, *pipeline, *robot, settings), settings.write);
-  return teach(*robot, *pipeline, writer, settings, stop);
+  const bool existed = std::filesystem::exists(map_dir);
+  MapWriter writer(map_dir, describe_map(config, registry, *pipeline, *robot, settings),
+                   settings.write);
+  // A teach that recorded nothing leaves nothing to keep, and its folder would only block the
+  // next teach; one that recorded something keeps it (committed, not marked complete).
+  const auto remove = [&] {
+    std::error_code ignored;
+    if (existed)
+      for (const auto& entry : std::filesystem::directory_iterator(map_dir, ignored))
+        std::filesystem::remove_all(entry.path(), ignored);
+    else
+      std::filesystem::remove_all(map_dir, ignored);
+  };
+  try {
+    return teach(*robot, *pipeline, writer, settings, hooks);
+  } catch (const NothingRecorded& e) {
+    remove();
+    throw NothingRecorded(std::string(e.what()) + "; " + map_dir.string() + " was removed");
+  } catch (...) {
+    if (writer.local_maps() == 0) remove();
+    throw;
+  }
 }
 
 RepeatResult repeat_from_config(const Config& config, const PluginRegistry& registry,
                                 const Map& map, const RepeatSettings& settings,
-                                const TelemetryCallback& on_step, const std::atomic<bool>* stop) {
+                                const RunHooks& hooks) {
   const Aligner aligner = make_aligner(config, registry);
-  if (settings.mode != RepeatMode::ProfileOnly) map.check_compatible(aligner.pipeline());
   const std::shared_ptr<RobotBackend> robot = make_robot(config, registry);
-  return repeat(*robot, aligner, map, settings, on_step, stop);
+  if (settings.mode != RepeatMode::ProfileOnly) {
+    map.check_compatible(aligner.pipeline());
+    map.check_same_frontend(
+        describe_map(config, registry, aligner.pipeline(), *robot, teach_settings(config)));
+  }
+  return repeat(*robot, aligner, map, settings, hooks);
 }
 
 PositionError position_error(const Pose2D& reference, const Pose2D& actual) {
@@ -93,11 +116,14 @@ ClosedLoopRecord evaluate_closed_loop(const Map& map, std::vector<TelemetryRecor
 
 ClosedLoopRecord repeat_and_evaluate(const Config& config, const PluginRegistry& registry,
                                      const Map& map, const RepeatSettings& settings,
-                                     const std::atomic<bool>* stop) {
+                                     const RunHooks& hooks) {
   std::vector<TelemetryRecord> steps;
-  RepeatResult result = repeat_from_config(
-      config, registry, map, settings, [&](const TelemetryRecord& step) { steps.push_back(step); },
-      stop);
+  RunHooks keep_steps = hooks;
+  keep_steps.on_step = [&](const StepSnapshot& snapshot) {
+    steps.push_back(*snapshot.record);
+    if (hooks.on_step) hooks.on_step(snapshot);
+  };
+  RepeatResult result = repeat_from_config(config, registry, map, settings, keep_steps);
   return evaluate_closed_loop(map, std::move(steps), std::move(result));
 }
 

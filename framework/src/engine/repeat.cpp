@@ -1,8 +1,9 @@
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "bearnav/engine.hpp"
-#include "control_clock.hpp"
+#include "safe_loop.hpp"
 
 namespace bearnav {
 namespace {
@@ -50,11 +51,10 @@ double profile_angular(const Map& map, double distance, const ProfileEntry& here
 
 }  // namespace
 
-RepeatResult repeat(RobotBackend& robot, const Aligner& aligner, const Map& map,
-                    const RepeatSettings& settings, const TelemetryCallback& on_step,
-                    const std::atomic<bool>* stop) {
+RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& map,
+                    const RepeatSettings& settings, const RunHooks& hooks) {
   const bool use_vision = settings.mode != RepeatMode::ProfileOnly;
-  const CameraInfo camera = robot.camera_info();
+  const CameraInfo camera = backend.camera_info();
   if (use_vision) {
     map.check_compatible(aligner.pipeline());
     check_camera(map, camera);
@@ -64,78 +64,111 @@ RepeatResult repeat(RobotBackend& robot, const Aligner& aligner, const Map& map,
   if (!(length > 0.0)) throw Error("the map's path has zero length; nothing to repeat");
   if (settings.traversals < 1) throw Error("repeat: traversals must be at least 1");
 
+  const SafetySettings& safety = settings.safety;
+  detail::RobotGuard robot(backend, safety, settings.control_period);
   detail::ControlClock clock(robot, settings.control_period);
-  const double start_distance = robot.odometry().distance;
-  double traversal_start = 0.0;
-  double progress_distance = start_distance;
-  double progress_time = 0.0;
+  detail::ObserverFanout observers(backend, hooks);
   RepeatResult result;
-  TelemetryRecord record;
+  try {
+    detail::wait_for_sensors(robot, clock, safety, use_vision, hooks);
+    double age = 0.0;
+    const double start_distance = detail::fresh_odometry(robot, safety, &age).distance;
+    double traversal_start = 0.0;
+    double progress_distance = start_distance;
+    double progress_time = clock.elapsed();
+    const double run_start = progress_time;
+    TelemetryRecord record;
 
-  while (true) {
-    if (stop && stop->load()) {
-      result.interrupted = true;
-      break;
-    }
-    const Odometry odometry = robot.odometry();
-    if (odometry.distance > progress_distance + 1e-3) {
-      progress_distance = odometry.distance;
-      progress_time = clock.elapsed();
-    } else if (clock.elapsed() - progress_time > settings.stall_timeout) {
-      result.stalled = true;
-      break;
-    }
-    double distance = odometry.distance - start_distance - traversal_start;
-    // The overshoot past the end carries over into the next traversal, as in the original.
-    while (distance >= length && record.traversal < settings.traversals) {
-      result.loops.push_back({record.traversal, clock.elapsed(), odometry.pose, robot.ground_truth()});
-      ++record.traversal;
-      traversal_start += length;
-      distance -= length;
-    }
-    if (record.traversal >= settings.traversals) break;
+    while (true) {
+      if (hooks.stop && hooks.stop->load()) {
+        result.interrupted = true;
+        break;
+      }
+      const auto step_start = std::chrono::steady_clock::now();
+      const double now = clock.elapsed();
+      const Odometry odometry = detail::fresh_odometry(robot, safety, &record.odometry_age);
+      if (odometry.distance > progress_distance + 1e-3) {
+        progress_distance = odometry.distance;
+        progress_time = now;
+      } else if (now - progress_time > settings.stall_timeout) {
+        result.stalled = true;
+        break;
+      }
+      const std::optional<Pose2D> ground_truth =
+          robot.locked([](RobotBackend& r) { return r.ground_truth(); });
+      double distance = odometry.distance - start_distance - traversal_start;
+      // The overshoot past the end carries over into the next traversal, as in the original.
+      while (distance >= length && record.traversal < settings.traversals) {
+        result.loops.push_back({record.traversal, now - run_start, odometry.pose, ground_truth});
+        ++record.traversal;
+        traversal_start += length;
+        distance -= length;
+      }
+      if (record.traversal >= settings.traversals) break;
 
-    const ProfileEntry& profile = map.profile_at(distance);
-    record.time = clock.elapsed();
-    record.distance = distance;
-    record.odometry = odometry.pose;
-    record.ground_truth = robot.ground_truth();
-    record.map_index = use_vision ? map.nearest_local_map(distance) : 0;
-    record.features = record.matches = record.votes = 0;
-    record.conclusive = false;
-    record.shift_px = record.bearing_rad = record.correction = 0.0;
+      const ProfileEntry& profile = map.profile_at(distance);
+      record.time = now - run_start;
+      record.distance = distance;
+      record.odometry = odometry.pose;
+      record.ground_truth = ground_truth;
+      record.map_index = use_vision ? map.nearest_local_map(distance) : 0;
+      record.features = record.matches = record.votes = 0;
+      record.conclusive = record.camera_fresh = false;
+      record.shift_px = record.bearing_rad = record.correction = 0.0;
+      record.camera_age = 0.0;
 
-    if (use_vision) {
-      const cv::Mat image = robot.camera_image();
-      if (!image.empty()) {
-        const Features view = aligner.pipeline().extract(image);
-        const AlignResult aligned = aligner.align(map.local_maps()[record.map_index].features,
-                                                  view, cv::Size(camera.width, camera.height));
-        record.features = static_cast<int>(view.keypoints.size());
-        record.matches = static_cast<int>(aligned.matches.size());
-        record.votes = aligned.vote.support;
-        record.conclusive = aligned.vote.conclusive;
-        if (aligned.vote.conclusive) {
-          record.shift_px = aligned.vote.shift_px;
-          record.bearing_rad = bearing_from_shift(aligned.vote.shift_px, camera);
-          record.correction = std::clamp(settings.gain * record.bearing_rad,
-                                         -settings.max_correction, settings.max_correction);
+      StepSnapshot snapshot;
+      Features view;
+      AlignResult aligned;
+      if (use_vision) {
+        const CameraFrame frame =
+            detail::current_frame(robot, safety, &record.camera_age, &record.camera_fresh);
+        snapshot.image = frame.image;
+        snapshot.local_map = &map.local_maps()[record.map_index];
+        // A frame older than camera_timeout shows where the robot was, not where it is.
+        if (record.camera_fresh) {
+          view = aligner.pipeline().extract(frame.image);
+          aligned = aligner.align(snapshot.local_map->features, view,
+                                  cv::Size(camera.width, camera.height));
+          snapshot.view = &view;
+          snapshot.aligned = &aligned;
+          record.features = static_cast<int>(view.keypoints.size());
+          record.matches = static_cast<int>(aligned.matches.size());
+          record.votes = aligned.vote.support;
+          record.conclusive = aligned.vote.conclusive;
+          if (aligned.vote.conclusive) {
+            record.shift_px = aligned.vote.shift_px;
+            record.bearing_rad = bearing_from_shift(aligned.vote.shift_px, camera);
+            record.correction = std::clamp(settings.gain * record.bearing_rad,
+                                           -settings.max_correction, settings.max_correction);
+          }
         }
       }
-    }
 
-    if (settings.mode == RepeatMode::VisionOnly)
-      record.command = {settings.vision_only_speed, record.correction};
-    else
-      record.command = {profile.linear,
-                        profile_angular(map, distance, profile, settings.control_period) +
-                            record.correction};
-    robot.command_velocity(record.command);
-    if (on_step) on_step(record);
-    clock.step();
+      const Velocity wanted =
+          settings.mode == RepeatMode::VisionOnly
+              ? Velocity{settings.vision_only_speed, record.correction}
+              : Velocity{profile.linear,
+                         profile_angular(map, distance, profile, settings.control_period) +
+                             record.correction};
+      record.command = robot.command(wanted);
+      record.overruns = clock.overruns();
+      record.step_ms = std::chrono::duration<double, std::milli>(
+                           std::chrono::steady_clock::now() - step_start).count();
+      snapshot.record = &record;
+      observers.step(snapshot);
+      clock.step();
+    }
+    result.duration = clock.elapsed() - run_start;
+    result.overruns = clock.overruns();
+  } catch (const std::exception& e) {
+    observers.end(std::string("stopped: ") + e.what());
+    throw;  // the guard stops the robot while this unwinds
+  } catch (...) {
+    observers.end("stopped by an unknown error");
+    throw;
   }
-  robot.command_velocity({});
-  result.duration = clock.elapsed();
+  observers.end(result.interrupted ? "interrupted" : result.stalled ? "stalled" : "finished");
   return result;
 }
 

@@ -17,6 +17,17 @@ std::vector<std::string> mode_choices() {
   return choices;
 }
 
+SafetySettings safety_settings(const Config& config) {
+  const Params safety = config.section("/safety");
+  SafetySettings settings;
+  settings.startup_timeout = safety.positive_number("startup_timeout");
+  settings.sensor_timeout = safety.positive_number("sensor_timeout");
+  settings.camera_timeout = safety.positive_number("camera_timeout");
+  settings.camera_stop_timeout = safety.number_in("camera_stop_timeout", settings.camera_timeout, 1e6);
+  settings.max_overrun_periods = safety.integer_in("max_overrun_periods", 1, 1000);
+  return settings;
+}
+
 }  // namespace
 
 RepeatMode parse_repeat_mode(const std::string& text) {
@@ -41,6 +52,7 @@ TeachSettings teach_settings(const Config& config) {
     settings.max_duration = teach.positive_number("max_duration");
     settings.thumbnail_width = map.integer_in("thumbnail_width", 0, 1024);
     settings.write.fsync = map.boolean("fsync");
+    settings.safety = safety_settings(config);
     return settings;
   });
 }
@@ -56,6 +68,11 @@ RepeatSettings repeat_settings(const Config& config) {
     settings.control_period = repeat.positive_number("control_period");
     settings.vision_only_speed = repeat.positive_number("vision_only_speed");
     settings.stall_timeout = repeat.positive_number("stall_timeout");
+    settings.safety = safety_settings(config);
+    settings.safety.limits = {repeat.non_negative_number("max_linear"),
+                              repeat.non_negative_number("max_angular"),
+                              repeat.non_negative_number("max_linear_accel"),
+                              repeat.non_negative_number("max_angular_accel")};
     return settings;
   });
 }
@@ -64,13 +81,30 @@ std::shared_ptr<RobotBackend> make_robot(const Config& config, const PluginRegis
   return make_plugin_as<RobotBackend>(config, registry, "/robot", PluginKind::Robot);
 }
 
-MapManifest describe_map(const Config& config, const FeaturePipeline& pipeline,
-                         const RobotBackend& robot, const TeachSettings& settings) {
+namespace {
+
+// {"name", "version", "params", "tunable"}: the plugin at `pointer` as it runs, every parameter
+// included, so that a later change of a plugin's defaults cannot hide a difference.
+nlohmann::json describe_plugin(const Config& config, const PluginRegistry& registry,
+                               const std::string& pointer) {
+  const PluginSpec spec = config.plugin(pointer);
+  const PluginInfo& info = registry.find(spec.name, PluginKind::Feature);
+  return {{"name", spec.name},
+          {"version", info.version},
+          {"params", merge_checked(info.default_params, spec.params, "")},
+          {"tunable", info.tunable_params}};
+}
+
+}  // namespace
+
+MapManifest describe_map(const Config& config, const PluginRegistry& registry,
+                         const FeaturePipeline& pipeline, const RobotBackend& robot,
+                         const TeachSettings& settings) {
   MapManifest manifest;
   const nlohmann::json& json = config.json();
   manifest.frontend = pipeline.name();
-  manifest.detector = json.at("feature").at("detector");
-  manifest.descriptor = json.at("feature").at("descriptor");
+  manifest.detector = describe_plugin(config, registry, "/feature/detector");
+  manifest.descriptor = describe_plugin(config, registry, "/feature/descriptor");
   manifest.descriptor_info = pipeline.descriptor_info();
   manifest.camera = robot.camera_info();
   manifest.robot = json.at("robot");

@@ -1,9 +1,13 @@
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 #include <opencv2/imgproc.hpp>
 
 #include "bearnav/engine.hpp"
 #include "bearnav/image_io.hpp"
-#include "control_clock.hpp"
+#include "safe_loop.hpp"
 
 namespace bearnav {
 namespace {
@@ -17,68 +21,130 @@ cv::Mat make_thumbnail(const cv::Mat& image, int width) {
   return thumbnail;
 }
 
+// Seconds of robot time between two progress lines.
+constexpr double kProgressPeriod = 1.0;
+
 bool same_velocity(const Velocity& a, const Velocity& b) {
   return a.linear == b.linear && a.angular == b.angular;
 }
 
 }  // namespace
 
-TeachResult teach(RobotBackend& robot, const FeaturePipeline& pipeline, MapWriter& writer,
-                  const TeachSettings& settings, const std::atomic<bool>* stop) {
+NothingRecorded::~NothingRecorded() = default;
+
+TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWriter& writer,
+                  const TeachSettings& settings, const RunHooks& hooks) {
+  const SafetySettings& safety = settings.safety;
+  detail::RobotGuard robot(backend, safety, settings.control_period);
   detail::ControlClock clock(robot, settings.control_period);
-  const double start_distance = robot.odometry().distance;
-  double next_map_distance = 0.0;
-  std::optional<Velocity> recorded;
+  detail::ObserverFanout observers(backend, hooks);
   TeachResult result;
+  try {
+    detail::wait_for_sensors(robot, clock, safety, /*need_camera=*/true, hooks);
+    double age = 0.0;
+    const double start_distance = detail::fresh_odometry(robot, safety, &age).distance;
+    const double run_start = clock.elapsed();
+    double next_map_distance = 0.0;
+    double next_report = 0.0;
+    std::optional<Velocity> recorded;
+    TelemetryRecord record;
 
-  while (true) {
-    if (stop && stop->load()) {
-      result.interrupted = true;
-      break;
-    }
-    if (clock.elapsed() >= settings.max_duration) {
-      result.timed_out = true;
-      break;
-    }
-    const std::optional<OperatorCommand> command = robot.operator_command();
-    if (!command)
-      throw Error("the robot backend has no operator to teach a path; use a backend that reports "
-                  "operator commands (a joystick, or the simulator's scripted operator)");
-    if (command->finished) break;
+    while (true) {
+      if (hooks.stop && hooks.stop->load()) {
+        result.interrupted = true;
+        break;
+      }
+      const double now = clock.elapsed() - run_start;
+      if (now >= settings.max_duration) {
+        result.timed_out = true;
+        break;
+      }
+      const auto step_start = std::chrono::steady_clock::now();
+      const std::optional<OperatorCommand> command =
+          robot.locked([](RobotBackend& r) { return r.operator_command(); });
+      if (!command)
+        throw Error("the robot backend has no operator to teach a path; use a backend that "
+                    "reports operator commands (a joystick, or the simulator's scripted operator)");
+      if (command->finished) break;
 
-    const Odometry odometry = robot.odometry();
-    const double distance = odometry.distance - start_distance;
-    if (!recorded || !same_velocity(*recorded, command->velocity)) {
-      writer.add_profile_entry({distance, command->velocity.linear, command->velocity.angular});
-      recorded = command->velocity;
-    }
-    robot.command_velocity(command->velocity);
+      const Odometry odometry = detail::fresh_odometry(robot, safety, &record.odometry_age);
+      const double distance = odometry.distance - start_distance;
+      // The profile holds what the robot may do: the operator's command within the speed limits.
+      const VelocityLimits& limits = robot.limits();
+      const Velocity wanted{std::clamp(command->velocity.linear, -limits.max_linear, limits.max_linear),
+                            std::clamp(command->velocity.angular, -limits.max_angular,
+                                       limits.max_angular)};
+      if (!recorded || !same_velocity(*recorded, wanted)) {
+        writer.add_profile_entry({distance, wanted.linear, wanted.angular});
+        recorded = wanted;
+      }
+      record.command = robot.command(wanted);
 
-    if (distance >= next_map_distance) {
-      const cv::Mat image = robot.camera_image();
-      if (!image.empty()) {
-        LocalMap local_map;
+      StepSnapshot snapshot;
+      snapshot.teaching = true;
+      const CameraFrame frame =
+          detail::current_frame(robot, safety, &record.camera_age, &record.camera_fresh);
+      snapshot.image = frame.image;
+      LocalMap local_map;
+      if (distance >= next_map_distance && record.camera_fresh) {
         local_map.distance = distance;
         local_map.odometry_pose = odometry.pose;
-        local_map.ground_truth = robot.ground_truth();
-        local_map.features = pipeline.extract(image);
-        local_map.thumbnail = make_thumbnail(image, settings.thumbnail_width);
+        local_map.ground_truth = robot.locked([](RobotBackend& r) { return r.ground_truth(); });
+        local_map.features = pipeline.extract(frame.image);
+        local_map.thumbnail = make_thumbnail(frame.image, settings.thumbnail_width);
         writer.add_local_map(local_map);
         writer.commit(distance);
+        snapshot.view = &local_map.features;
+        snapshot.local_map = &local_map;
         // One image per step: when a step covers several spacings the missed places stay empty.
         next_map_distance =
             (std::floor(distance / settings.map_spacing + 1e-9) + 1.0) * settings.map_spacing;
       }
+      record.time = now;
+      record.distance = distance;
+      record.odometry = odometry.pose;
+      record.ground_truth = robot.locked([](RobotBackend& r) { return r.ground_truth(); });
+      record.map_index = writer.local_maps();
+      record.features = snapshot.view ? static_cast<int>(snapshot.view->keypoints.size()) : 0;
+      record.overruns = clock.overruns();
+      record.step_ms = std::chrono::duration<double, std::milli>(
+                           std::chrono::steady_clock::now() - step_start).count();
+      snapshot.record = &record;
+      observers.step(snapshot);
+      if (hooks.on_status && now >= next_report) {
+        std::ostringstream line;
+        line << std::fixed << std::setprecision(2) << "teaching: " << distance << " m, "
+             << writer.local_maps() << " local maps";
+        hooks.on_status(line.str());
+        next_report = now + kProgressPeriod;
+      }
+      clock.step();
     }
-    clock.step();
-  }
 
-  robot.command_velocity({});
-  result.path_length = robot.odometry().distance - start_distance;
-  writer.finish(result.path_length);
-  result.duration = clock.elapsed();
-  result.profile_entries = writer.profile_entries();
-  result.local_maps = writer.local_maps();
+    robot.stop();
+    double age_at_end = 0.0;
+    result.path_length = detail::fresh_odometry(robot, safety, &age_at_end).distance - start_distance;
+    result.duration = clock.elapsed() - run_start;
+    result.overruns = clock.overruns();
+    result.profile_entries = writer.profile_entries();
+    result.local_maps = writer.local_maps();
+    if (result.local_maps == 0 || result.path_length < settings.map_spacing) {
+      std::ostringstream why;
+      why << std::fixed << std::setprecision(2) << "the teach recorded " << result.local_maps
+          << " local maps over " << result.path_length << " m, less than one map spacing ("
+          << settings.map_spacing << " m): there is no path to repeat; the map is not marked "
+          << "complete";
+      throw NothingRecorded(why.str());
+    }
+    writer.finish(result.path_length);
+  } catch (const std::exception& e) {
+    observers.end(std::string("stopped: ") + e.what());
+    throw;  // the guard stops the robot while this unwinds
+  } catch (...) {
+    observers.end("stopped by an unknown error");
+    throw;
+  }
+  observers.end(result.interrupted ? "interrupted" : "finished");
   return result;
 }
 

@@ -1,3 +1,4 @@
+#include <cmath>
 #include <fstream>
 #include <iomanip>
 
@@ -15,7 +16,14 @@ namespace {
 
 const char* const kCsvHeader =
     "time,traversal,distance,map_index,features,matches,votes,conclusive,shift_px,bearing_rad,"
-    "correction,linear,angular,odom_x,odom_y,odom_theta,gt_x,gt_y,gt_theta";
+    "correction,linear,angular,odom_x,odom_y,odom_theta,gt_x,gt_y,gt_theta,odometry_age,camera_age,"
+    "camera_fresh,overruns,step_ms";
+
+// Raised when a field changes meaning or goes away; readers check it.
+constexpr int kTelemetrySchema = 2;
+
+// JSON has no infinity: an age before the first message is written as null.
+nlohmann::json age_json(double age) { return std::isfinite(age) ? nlohmann::json(age) : nullptr; }
 
 nlohmann::json pose_json(const Pose2D& pose) {
   return {{"x", pose.x}, {"y", pose.y}, {"theta", pose.theta}};
@@ -47,15 +55,19 @@ void TelemetryWriter::write(const TelemetryRecord& r) {
       out << ',' << r.ground_truth->x << ',' << r.ground_truth->y << ',' << r.ground_truth->theta;
     else
       out << ",,,";
-    out << '\n';
+    out << ',' << r.odometry_age << ',' << r.camera_age << ',' << (r.camera_fresh ? 1 : 0) << ','
+        << r.overruns << ',' << r.step_ms << '\n';
   } else {
     nlohmann::json line = {
+        {"schema", kTelemetrySchema},
         {"time", r.time},           {"traversal", r.traversal},   {"distance", r.distance},
         {"map_index", r.map_index}, {"features", r.features},     {"matches", r.matches},
         {"votes", r.votes},         {"conclusive", r.conclusive}, {"shift_px", r.shift_px},
         {"bearing_rad", r.bearing_rad}, {"correction", r.correction},
         {"command", {{"linear", r.command.linear}, {"angular", r.command.angular}}},
-        {"odometry", pose_json(r.odometry)}};
+        {"odometry", pose_json(r.odometry)},
+        {"odometry_age", age_json(r.odometry_age)}, {"camera_age", age_json(r.camera_age)},
+        {"camera_fresh", r.camera_fresh}, {"overruns", r.overruns}, {"step_ms", r.step_ms}};
     if (r.ground_truth) line["ground_truth"] = pose_json(*r.ground_truth);
     out << line.dump() << '\n';
   }

@@ -75,8 +75,10 @@ std::vector<RecordSpan> frame_records(const CommittedBytes& bytes,
     throw Error(file.string() + ": field magic: expected \"" + magic + "\"; not a map data file");
   std::uint32_t version = 0;
   std::memcpy(&version, data + 8, 4);
-  if (version != static_cast<std::uint32_t>(kMapFormatVersion))
+  if (version < static_cast<std::uint32_t>(kOldestMapFormatVersion) ||
+      version > static_cast<std::uint32_t>(kMapFormatVersion))
     throw Error(file.string() + ": field version: " + std::to_string(version) + ", expected " +
+                std::to_string(kOldestMapFormatVersion) + " to " +
                 std::to_string(kMapFormatVersion));
   std::vector<RecordSpan> spans(committed.records);
   std::size_t offset = detail::kFileHeaderBytes;
@@ -283,6 +285,55 @@ void Map::check_compatible(const FeaturePipeline& pipeline) const {
               ", but the configured frontend \"" + pipeline.name() + "\" computes " +
               describe(pipeline.descriptor_name(), have) +
               "; repeat with the frontend the map was taught with");
+}
+
+namespace {
+
+// One plugin of the frontend: `taught` from the manifest, `current` from the repeat's config.
+void check_same_plugin(const std::filesystem::path& directory, const char* role,
+                       const nlohmann::json& taught, const nlohmann::json& current,
+                       int format_version) {
+  const std::string where = directory.string() + ": manifest.json /frontend/" + role;
+  const std::string name = taught.value("name", std::string());
+  if (name != current.value("name", std::string()))
+    throw Error(where + "/name: the map was taught with \"" + name + "\", the config names \"" +
+                current.value("name", std::string()) + "\"");
+  const nlohmann::json taught_params = taught.value("params", nlohmann::json::object());
+  const nlohmann::json current_params = current.value("params", nlohmann::json::object());
+  std::vector<std::string> tunable = current.value("tunable", std::vector<std::string>());
+  if (format_version >= 2) {
+    const std::string version = taught.value("version", std::string());
+    if (version != current.value("version", std::string()))
+      throw Error(where + "/version: the map was taught with " + name + " " + version +
+                  ", this is " + name + " " + current.value("version", std::string()) +
+                  ", whose descriptors differ; teach the map again");
+    for (const auto& item : taught.value("tunable", nlohmann::json::array()))
+      if (item.is_string()) tunable.push_back(item.get<std::string>());
+  }
+  const auto is_tunable = [&](const std::string& key) {
+    return std::find(tunable.begin(), tunable.end(), key) != tunable.end();
+  };
+  // Version 1 recorded only what the user wrote; the rest were the defaults of its time, which
+  // the current defaults stand in for.
+  const nlohmann::json& keys = format_version >= 2 ? current_params : taught_params;
+  for (const auto& [key, value] : keys.items()) {
+    if (is_tunable(key)) continue;
+    const nlohmann::json& then = taught_params.contains(key) ? taught_params[key] : value;
+    const nlohmann::json& now = current_params.contains(key) ? current_params[key] : value;
+    if (then != now)
+      throw Error(where + "/params/" + key + ": the map was taught with " + then.dump() +
+                  ", the config gives " + now.dump() +
+                  "; the descriptors would not match (set it back or teach again)");
+  }
+}
+
+}  // namespace
+
+void Map::check_same_frontend(const MapManifest& current) const {
+  check_same_plugin(directory_, "detector", manifest_.detector, current.detector,
+                    manifest_.format_version);
+  check_same_plugin(directory_, "descriptor", manifest_.descriptor, current.descriptor,
+                    manifest_.format_version);
 }
 
 MapSummary summarise(const std::filesystem::path& directory) {

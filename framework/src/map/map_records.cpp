@@ -153,11 +153,24 @@ std::string encode_profile_entry(const ProfileEntry& entry) {
   return payload;
 }
 
+namespace {
+double checked(ByteReader& in, const char* field, double low, double high, const char* unit) {
+  const double value = in.get<double>(field);
+  if (!(value >= low && value <= high)) {
+    std::ostringstream message;
+    message << in.where() << ": field " << field << ": " << value << " " << unit
+            << " is outside [" << low << ", " << high << "]; refusing to replay it";
+    throw Error(message.str());
+  }
+  return value;
+}
+}  // namespace
+
 ProfileEntry decode_profile_entry(ByteReader& in) {
   ProfileEntry entry;
-  entry.distance = in.get<double>("distance");
-  entry.linear = in.get<double>("linear");
-  entry.angular = in.get<double>("angular");
+  entry.distance = checked(in, "distance", 0.0, 1e9, "m");
+  entry.linear = checked(in, "linear", -kMaxProfileLinear, kMaxProfileLinear, "m/s");
+  entry.angular = checked(in, "angular", -kMaxProfileAngular, kMaxProfileAngular, "rad/s");
   return entry;
 }
 
@@ -300,8 +313,9 @@ ManifestContents read_manifest(const std::filesystem::path& directory) {
   ManifestContents contents;
   MapManifest& m = contents.manifest;
   m.format_version = static_cast<int>(reader.count("/format_version"));
-  if (m.format_version != kMapFormatVersion)
-    reader.fail("/format_version", "this build reads version " +
+  if (m.format_version < kOldestMapFormatVersion || m.format_version > kMapFormatVersion)
+    reader.fail("/format_version", "this build reads versions " +
+                                       std::to_string(kOldestMapFormatVersion) + " to " +
                                        std::to_string(kMapFormatVersion) + ", the map is version " +
                                        std::to_string(m.format_version));
   m.created = reader.string("/created");

@@ -34,7 +34,10 @@ const char* const kDefaultParams = R"json({
   // Seconds without an operator twist after which the operator's command is zero.
   "operator_timeout": 0.5,
   // Metres the odometry position must move before it counts as travelled distance.
-  "distance_deadband": 0.01
+  "distance_deadband": 0.01,
+  // What bearnav may command (m/s, rad/s, m/s^2, rad/s^2): conservative until set for the robot.
+  "limits": {"max_linear": 0.5, "max_angular": 1.0, "max_linear_accel": 0.5,
+             "max_angular_accel": 1.0}
 })json";
 
 namespace {
@@ -53,8 +56,24 @@ CameraInfo read_camera(const Params& params) {
           camera.number_in("hfov_deg", 1.0, 360.0) * M_PI / 180.0};
 }
 
-double seconds(const builtin_interfaces_msg_dds__Time_& stamp) {
-  return stamp.sec + stamp.nanosec * 1e-9;
+VelocityLimits read_limits(const Params& params) {
+  const Params limits(params.raw("limits"), "/limits");
+  return {limits.positive_number("max_linear"), limits.positive_number("max_angular"),
+          limits.positive_number("max_linear_accel"), limits.positive_number("max_angular_accel")};
+}
+
+// Names of the QoS policies Cyclone reports as incompatible, as ROS users know them.
+std::string policy_name(dds_qos_policy_id_t policy) {
+  switch (policy) {
+    case DDS_RELIABILITY_QOS_POLICY_ID: return "reliability";
+    case DDS_DURABILITY_QOS_POLICY_ID: return "durability";
+    case DDS_DEADLINE_QOS_POLICY_ID: return "deadline";
+    case DDS_LIVELINESS_QOS_POLICY_ID: return "liveliness";
+    case DDS_HISTORY_QOS_POLICY_ID: return "history";
+    case DDS_DATA_REPRESENTATION_QOS_POLICY_ID: return "data representation";
+    case DDS_OWNERSHIP_QOS_POLICY_ID: return "ownership";
+    default: return "policy " + std::to_string(static_cast<int>(policy));
+  }
 }
 
 }  // namespace
@@ -80,6 +99,7 @@ Ros2Backend::Settings Ros2Backend::read_settings(const nlohmann::json& values) {
   settings.reliable_images = params.one_of("image_qos", {"sensor_data", "reliable"}) == "reliable";
   settings.operator_timeout = params.positive_number("operator_timeout");
   settings.distance_deadband = params.number_in("distance_deadband", 0.0, 1.0);
+  settings.limits = read_limits(params);
   return settings;
 }
 
@@ -103,20 +123,84 @@ Ros2Backend::Ros2Backend(const nlohmann::json& values)
                                                     topics.teach_stop, RosQos::Default);
 }
 
+Ros2Backend::~Ros2Backend() {
+  geometry_msgs_msg_dds__Twist_ zero{};
+  dds_write(cmd_vel_writer_, &zero);
+}
+
+double Ros2Backend::now() const {
+  return std::chrono::duration<double>(Clock::now() - epoch_).count();
+}
+
+std::optional<Odometry> Ros2Backend::odometry() {
+  if (!odometry_heard_) return std::nullopt;
+  Odometry odometry = odometry_.current();
+  odometry.stamp = odometry_stamp_;
+  return odometry;
+}
+
+std::string Ros2Backend::describe_input(const std::string& input) const {
+  const auto describe = [&](dds_entity_t reader, const std::string& topic, const char* type,
+                            const char* qos) {
+    dds_subscription_matched_status_t matched{};
+    dds_get_subscription_matched_status(reader, &matched);
+    return input + " on " + topic + " (" + type + ", " + qos + ", " +
+           (matched.current_count > 0 ? std::to_string(matched.current_count) + " publisher(s)"
+                                      : std::string("no publisher")) +
+           ")";
+  };
+  if (input == "odometry")
+    return describe(odometry_reader_, settings_.topics.odometry, "nav_msgs/Odometry", "reliable");
+  if (input == "camera")
+    return describe(image_reader_, settings_.topics.image, "sensor_msgs/Image",
+                    settings_.reliable_images ? "reliable" : "best effort");
+  if (input == "operator" && operator_reader_)
+    return describe(operator_reader_, settings_.topics.operator_cmd_vel, "geometry_msgs/Twist",
+                    "reliable");
+  return input;
+}
+
+void Ros2Backend::check_qos(dds_entity_t endpoint, const std::string& topic, bool reader) const {
+  dds_qos_policy_id_t policy{};
+  std::uint32_t total = 0;
+  if (reader) {
+    dds_requested_incompatible_qos_status_t status{};
+    if (dds_get_requested_incompatible_qos_status(endpoint, &status) < 0) return;
+    total = status.total_count;
+    policy = static_cast<dds_qos_policy_id_t>(status.last_policy_id);
+  } else {
+    dds_offered_incompatible_qos_status_t status{};
+    if (dds_get_offered_incompatible_qos_status(endpoint, &status) < 0) return;
+    total = status.total_count;
+    policy = static_cast<dds_qos_policy_id_t>(status.last_policy_id);
+  }
+  if (total > 0)
+    throw Error("ros2 robot: " + topic + ": a peer's QoS is incompatible with bearnav's " +
+                (reader ? "subscription" : "publisher") + " (policy: " + policy_name(policy) +
+                "); match the robot's QoS, e.g. /image_qos \"sensor_data\" for a best-effort camera");
+}
+
 void Ros2Backend::advance(double dt) {
   if (!(dt > 0) || !std::isfinite(dt))
     throw Error("ros2 robot: advance() needs a time step > 0 s, got " + std::to_string(dt));
+  check_qos(image_reader_, settings_.topics.image, true);
+  check_qos(odometry_reader_, settings_.topics.odometry, true);
+  check_qos(cmd_vel_writer_, settings_.topics.cmd_vel, false);
+  if (operator_reader_) check_qos(operator_reader_, settings_.topics.operator_cmd_vel, true);
   // Only the newest frame is kept, but each one is decoded so a bad frame is reported at once.
   take_each<sensor_msgs_msg_dds__Image_>(
       image_reader_, settings_.topics.image, [&](const sensor_msgs_msg_dds__Image_& image) {
         image_ = decode_image(image, settings_.camera, settings_.topics.image);
+        image_stamp_ = now();
       });
   take_each<nav_msgs_msg_dds__Odometry_>(
       odometry_reader_, settings_.topics.odometry, [&](const nav_msgs_msg_dds__Odometry_& message) {
         const auto& pose = message.pose.pose;
         const auto& q = pose.orientation;
         odometry_.update({pose.position.x, pose.position.y, yaw_from_quaternion(q.x, q.y, q.z, q.w)},
-                         seconds(message.header.stamp));
+                         now());
+        odometry_heard_ = true;
+        odometry_stamp_ = now();
       });
   if (operator_reader_)
     take_each<geometry_msgs_msg_dds__Twist_>(

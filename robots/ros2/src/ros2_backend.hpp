@@ -21,13 +21,19 @@ class Ros2Backend : public RobotBackend {
   // `params`: complete, as merged over kDefaultParams; throws ParamError naming a bad key.
   explicit Ros2Backend(const nlohmann::json& params);
 
+  // Sends a zero twist, so that the robot stops even when the engine could not.
+  ~Ros2Backend() override;
+
   bool simulated() const override { return false; }
+  double now() const override;
   void advance(double dt) override;
   CameraInfo camera_info() const override { return settings_.camera; }
-  cv::Mat camera_image() override { return image_.clone(); }
-  Odometry odometry() override { return odometry_.current(); }
+  CameraFrame camera_frame() override { return {image_.clone(), image_stamp_}; }
+  std::optional<Odometry> odometry() override;
   void command_velocity(const Velocity& velocity) override;
   std::optional<OperatorCommand> operator_command() override;
+  std::optional<VelocityLimits> velocity_limits() const override { return settings_.limits; }
+  std::string describe_input(const std::string& input) const override;
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -42,8 +48,11 @@ class Ros2Backend : public RobotBackend {
     bool reliable_images = false;
     double operator_timeout = 0.0;
     double distance_deadband = 0.0;
+    VelocityLimits limits;
   };
   static Settings read_settings(const nlohmann::json& values);
+  // Throws Error naming the topic and the policy when a peer's QoS cannot match an endpoint's.
+  void check_qos(dds_entity_t endpoint, const std::string& topic, bool reader) const;
 
   Settings settings_;
   OdometryTracker odometry_;
@@ -54,7 +63,11 @@ class Ros2Backend : public RobotBackend {
   dds_entity_t operator_reader_ = 0;  // 0 while the topic is off
   dds_entity_t teach_stop_reader_ = 0;
 
+  const Clock::time_point epoch_ = Clock::now();
   cv::Mat image_;
+  double image_stamp_ = 0.0;
+  bool odometry_heard_ = false;
+  double odometry_stamp_ = 0.0;
   Velocity operator_velocity_;
   std::optional<Clock::time_point> operator_heard_;
   bool teach_stop_requested_ = false;

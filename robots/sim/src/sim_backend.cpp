@@ -20,7 +20,10 @@ const char* const kDefaultParams = R"json({
             "clearance": 1.5, "texture_folder": ""},
   "appearance": {"brightness": 0.0, "contrast": 1.0, "noise": 0.0, "blur": 0.0, "night": false,
                  "moved_fraction": 0.0, "removed_fraction": 0.0},
-  "noise_seed": 1
+  "noise_seed": 1,
+  // Fault injection, seconds of robot time; null: never. From then on the odometry's stamp no
+  // longer moves, the camera gives no new frame, or advance() throws.
+  "faults": {"odometry_stops_at": null, "camera_stops_at": null, "throws_at": null}
 })json";
 
 namespace {
@@ -68,6 +71,17 @@ WorldLayout read_layout(const Params& params) {
   return layout;
 }
 
+double fault_time(const Params& faults, const std::string& key) {
+  if (faults.raw(key).is_null()) return HUGE_VAL;
+  return faults.number_in(key, 0.0, 1e9);
+}
+
+SimBackend::Faults read_faults(const Params& params) {
+  const Params faults = section(params, "faults");
+  return {fault_time(faults, "odometry_stops_at"), fault_time(faults, "camera_stops_at"),
+          fault_time(faults, "throws_at")};
+}
+
 Pose2D read_start(const Params& params) {
   const Params offset = section(params, "start_offset");
   return {offset.number_in("x", -100.0, 100.0), offset.number_in("y", -100.0, 100.0),
@@ -97,28 +111,56 @@ SimBackend::SimBackend(const nlohmann::json& values)
   change_world(*world_, samples, layout, moved, removed);
   // Distinct streams, so that turning image noise on does not change the robot's motion.
   renderer_ = std::make_unique<Renderer>(*world_, camera_, appearance_, noise_seed * 2 + 1);
-  robot_ = std::make_unique<DiffDrive>(read_start(params), read_limits(params),
-                                       read_errors(params), noise_seed * 2);
+  limits_ = read_limits(params);
+  faults_ = read_faults(params);
+  robot_ = std::make_unique<DiffDrive>(read_start(params), limits_, read_errors(params),
+                                       noise_seed * 2);
 }
+
+SimBackend::~SimBackend() { robot_->command({}); }
 
 void SimBackend::advance(double dt) {
   if (!(dt > 0) || !std::isfinite(dt))
     throw Error("sim robot: advance() needs a time step > 0 s, got " + std::to_string(dt));
+  if (time_ >= faults_.throws_at)
+    throw Error("sim robot: injected fault /faults/throws_at at " + std::to_string(time_) + " s");
   robot_->advance(dt);
+  time_ += dt;
+}
+
+void SimBackend::command_velocity(const Velocity& velocity) {
+  if (!std::isfinite(velocity.linear) || !std::isfinite(velocity.angular))
+    throw Error("sim robot: refusing a non-finite velocity command");
+  robot_->command(velocity);
+}
+
+std::optional<Odometry> SimBackend::odometry() {
+  if (time_ < faults_.odometry_stops_at) {
+    last_odometry_ = robot_->odometry();
+    last_odometry_.stamp = time_;
+  }
+  return last_odometry_;
+}
+
+std::optional<VelocityLimits> SimBackend::velocity_limits() const {
+  return VelocityLimits{limits_.max_linear, limits_.max_angular, limits_.max_linear_accel,
+                        limits_.max_angular_accel};
 }
 
 CameraInfo SimBackend::camera_info() const {
   return {camera_.width, camera_.height, camera_.horizontal_fov};
 }
 
-cv::Mat SimBackend::camera_image() {
+CameraFrame SimBackend::camera_frame() {
+  if (time_ >= faults_.camera_stops_at) return {last_frame_.image.clone(), last_frame_.stamp};
   const Pose2D& pose = robot_->ground_truth();
   if (!rendered_pose_ || rendered_pose_->x != pose.x || rendered_pose_->y != pose.y ||
       rendered_pose_->theta != pose.theta) {
     rendered_image_ = renderer_->render(pose);
     rendered_pose_ = pose;
   }
-  return rendered_image_.clone();
+  last_frame_ = {rendered_image_, time_};
+  return {rendered_image_.clone(), time_};
 }
 
 std::optional<OperatorCommand> SimBackend::operator_command() {

@@ -1,4 +1,5 @@
 #pragma once
+#include <cmath>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -21,19 +22,31 @@ class SimBackend : public RobotBackend {
   // `params`: complete, as merged over kDefaultParams; throws ParamError naming a bad key.
   explicit SimBackend(const nlohmann::json& params);
 
+  ~SimBackend() override;
+
   bool simulated() const override { return true; }
+  double now() const override { return time_; }
   void advance(double dt) override;
   CameraInfo camera_info() const override;
-  cv::Mat camera_image() override;
-  Odometry odometry() override { return robot_->odometry(); }
-  void command_velocity(const Velocity& velocity) override { robot_->command(velocity); }
+  CameraFrame camera_frame() override;
+  std::optional<Odometry> odometry() override;
+  void command_velocity(const Velocity& velocity) override;
   std::optional<OperatorCommand> operator_command() override;
   std::optional<Pose2D> ground_truth() override { return robot_->ground_truth(); }
+  std::optional<VelocityLimits> velocity_limits() const override;
 
   const PathScript& path() const { return path_; }
   const World& world() const { return *world_; }
   const Camera& camera() const { return camera_; }
   const Appearance& appearance() const { return appearance_; }
+
+  // Seconds of robot time after which a sensor goes silent or advance() throws, so that the
+  // engine's safety guarantees can be tested without a network; infinite when not configured.
+  struct Faults {
+    double odometry_stops_at = HUGE_VAL;
+    double camera_stops_at = HUGE_VAL;
+    double throws_at = HUGE_VAL;
+  };
 
  private:
   PathScript path_;
@@ -43,8 +56,13 @@ class SimBackend : public RobotBackend {
   std::unique_ptr<Renderer> renderer_;
   std::unique_ptr<DiffDrive> robot_;
   ScriptedOperator operator_;
+  ActuationLimits limits_;
+  Faults faults_;
+  double time_ = 0.0;
   std::optional<Pose2D> rendered_pose_;
   cv::Mat rendered_image_;
+  CameraFrame last_frame_;
+  Odometry last_odometry_;
 };
 
 }  // namespace bearnav::sim
