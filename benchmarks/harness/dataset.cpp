@@ -40,11 +40,19 @@ void read_dataset_json(const fs::path& folder, Dataset& dataset) {
                                 "the community's convention)");
   dataset.tolerance_px = json["tolerance_px"].get<double>();
   dataset.name = json.value("name", folder.filename().string());
+  if (json.contains("image_size")) {
+    const nlohmann::json& size = json["image_size"];
+    if (!size.is_array() || size.size() != 2 || !size[0].is_number_integer() ||
+        !size[1].is_number_integer() || size[0].get<int>() < 1 || size[1].get<int>() < 1)
+      throw Error(file.string() + ": /image_size: expected [width, height] in pixels, got " +
+                  size.dump());
+    dataset.image_size = cv::Size(size[0].get<int>(), size[1].get<int>());
+  }
 }
 
 }  // namespace
 
-Dataset load_dataset(const fs::path& folder) {
+Dataset load_dataset(const fs::path& folder, bool read_all_images) {
   if (!fs::is_directory(folder))
     throw Error(folder.string() + ": not a folder; --dataset expects a folder with dataset.json "
                                   "and pairs.csv");
@@ -73,15 +81,12 @@ Dataset load_dataset(const fs::path& folder) {
 
   std::map<std::string, int> image_index;
   auto image_for = [&](const std::string& relative, int line_number, const char* column_name) {
-    auto [it, inserted] = image_index.emplace(relative, static_cast<int>(dataset.images.size()));
+    auto [it, inserted] =
+        image_index.emplace(relative, static_cast<int>(dataset.image_paths.size()));
     if (inserted) {
-      try {
-        dataset.images.push_back(read_gray_image(folder / relative));
-      } catch (const Error& e) {
-        throw Error(csv.string() + ": line " + std::to_string(line_number) + ": column " +
-                    column_name + ": " + e.what());
-      }
       dataset.image_paths.push_back(relative);
+      dataset.image_origins.push_back(csv.string() + ": line " + std::to_string(line_number) +
+                                      ": column " + column_name);
     }
     return it->second;
   };
@@ -107,16 +112,34 @@ Dataset load_dataset(const fs::path& folder) {
     }
     pair.map_image = image_for(fields[map_col], line_number, "map");
     pair.view_image = image_for(fields[view_col], line_number, "view");
-    if (dataset.images[pair.map_image].rows != dataset.images[pair.view_image].rows)
-      throw Error(csv.string() + ": line " + std::to_string(line_number) +
-                  ": map and view images differ in height; expected images of one camera");
+    pair.line = line_number;
     pair.place = field(place_col);
     pair.map_session = field(map_session_col);
     pair.view_session = field(view_session_col);
     dataset.pairs.push_back(std::move(pair));
   }
   if (dataset.pairs.empty()) throw Error(csv.string() + ": no pairs; expected at least one row");
+  dataset.images.resize(dataset.image_paths.size());
+  if (read_all_images) read_images(dataset, std::vector<bool>(dataset.image_paths.size(), true));
   return dataset;
+}
+
+void read_images(Dataset& dataset, const std::vector<bool>& wanted) {
+  for (size_t i = 0; i < dataset.image_paths.size(); ++i) {
+    if (!wanted[i] || !dataset.images[i].empty()) continue;
+    try {
+      dataset.images[i] = read_gray_image(dataset.folder / dataset.image_paths[i]);
+    } catch (const Error& e) {
+      throw Error(dataset.image_origins[i] + ": " + e.what());
+    }
+  }
+  for (const ImagePair& pair : dataset.pairs) {
+    const cv::Mat& map = dataset.images[pair.map_image];
+    const cv::Mat& view = dataset.images[pair.view_image];
+    if (!map.empty() && !view.empty() && map.rows != view.rows)
+      throw Error((dataset.folder / "pairs.csv").string() + ": line " + std::to_string(pair.line) +
+                  ": map and view images differ in height; expected images of one camera");
+  }
 }
 
 }  // namespace bearnav::bench

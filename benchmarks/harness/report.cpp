@@ -61,12 +61,6 @@ std::string file_token(const std::string& text) {
   return token;
 }
 
-void write_text(const fs::path& file, const std::string& text) {
-  std::ofstream out(file);
-  out << text;
-  if (!out) throw Error(file.string() + ": cannot write the file");
-}
-
 void write_png(const fs::path& file, const cv::Mat& image) { write_image_atomically(file, image); }
 
 std::vector<Summary> summarise(const std::vector<Dataset>& datasets,
@@ -331,6 +325,12 @@ void write_figures(const fs::path& out, const BenchConfig& bench,
 }
 
 }  // namespace
+
+void write_text(const fs::path& file, const std::string& text) {
+  std::ofstream out(file);
+  out << text;
+  if (!out) throw Error(file.string() + ": cannot write the file");
+}
 
 std::string write_report(const fs::path& out, const BenchConfig& bench,
                          const std::vector<Dataset>& datasets,

@@ -6,6 +6,9 @@
 
 namespace bearnav::bench {
 
+// Throws Error naming the file when it cannot be written.
+void write_text(const std::filesystem::path& file, const std::string& text);
+
 // Writes into `out`: pairs.csv (every pair), summary.csv and summary.md (per pipeline, dataset and
 // condition), breakdown.csv (by place and by session pair) and the PNG figures. Returns the
 // Markdown summary so the caller can print it.

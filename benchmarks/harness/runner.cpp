@@ -13,6 +13,7 @@
 
 #include "bearnav/error.hpp"
 #include "bearnav/pipeline.hpp"
+#include "hash.hpp"
 #include "night.hpp"
 
 namespace bearnav::bench {
@@ -77,13 +78,6 @@ void parallel_for(size_t count, int threads, Progress& progress,
   if (failure) std::rethrow_exception(failure);
 }
 
-// FNV-1a, so the noise of a synthetic view depends on the image and not on the schedule.
-std::uint64_t hash_text(const std::string& text, std::uint64_t seed) {
-  std::uint64_t h = 1469598103934665603ull ^ seed;
-  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
-  return h;
-}
-
 constexpr int kUntransformed = -1;
 
 struct Extraction {
@@ -97,11 +91,7 @@ struct Extracted {
 
 }  // namespace
 
-std::vector<PairResult> run_benchmark(const BenchConfig& bench,
-                                      const std::vector<Dataset>& datasets, int threads) {
-  // Map images are always the recorded ones; views take the condition's transforms. An image that
-  // serves as both, under the recorded condition, is extracted once.
-  // Pipelines that differ only in matching or voting share their features.
+std::vector<int> frontend_groups(const BenchConfig& bench) {
   std::vector<int> frontend_of(bench.pipelines.size());
   std::map<std::string, int> frontend_ids;
   for (size_t p = 0; p < bench.pipelines.size(); ++p) {
@@ -109,6 +99,15 @@ std::vector<PairResult> run_benchmark(const BenchConfig& bench,
     const std::string key = config["feature"].dump() + config["plugin_paths"].dump();
     frontend_of[p] = frontend_ids.emplace(key, static_cast<int>(frontend_ids.size())).first->second;
   }
+  return frontend_of;
+}
+
+std::vector<PairResult> run_benchmark(const BenchConfig& bench,
+                                      const std::vector<Dataset>& datasets, int threads,
+                                      const Selection& selected) {
+  // Map images are always the recorded ones; views take the condition's transforms. An image that
+  // serves as both, under the recorded condition, is extracted once.
+  const std::vector<int> frontend_of = frontend_groups(bench);
   std::vector<Extraction> extractions;
   std::map<std::tuple<int, int, int, int>, size_t> extraction_of;
   auto need = [&](int p, int d, int c, int image) {
@@ -124,6 +123,7 @@ std::vector<PairResult> run_benchmark(const BenchConfig& bench,
     for (int d = 0; d < static_cast<int>(datasets.size()); ++d)
       for (int c = 0; c < static_cast<int>(bench.conditions.size()); ++c)
         for (int i = 0; i < static_cast<int>(datasets[d].pairs.size()); ++i) {
+          if (selected && !selected(p, d, i)) continue;
           const ImagePair& pair = datasets[d].pairs[i];
           const size_t map = need(p, d, kUntransformed, pair.map_image);
           const size_t view = need(p, d, c, pair.view_image);
@@ -150,7 +150,7 @@ std::vector<PairResult> run_benchmark(const BenchConfig& bench,
     if (e.condition != kUntransformed) {
       const Condition& condition = bench.conditions[e.condition];
       image = apply_transforms(image, condition.transforms,
-                               hash_text(dataset.name + "/" + dataset.image_paths[e.image] + "/" +
+                               fnv1a(dataset.name + "/" + dataset.image_paths[e.image] + "/" +
                                              condition.label, bench.seed));
     }
     extracted[job].features = pipeline->extract(image, &extracted[job].timing);

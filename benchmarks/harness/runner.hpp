@@ -1,4 +1,5 @@
 #pragma once
+#include <functional>
 #include <vector>
 
 #include "bench_config.hpp"
@@ -19,11 +20,20 @@ struct PairResult {
   double detect_ms = 0.0, describe_ms = 0.0, match_ms = 0.0, vote_ms = 0.0;
 };
 
+// For each pipeline, the index of its frontend: pipelines that differ only in matching or voting
+// share one, and so share their features.
+std::vector<int> frontend_groups(const BenchConfig& bench);
+
+// Whether a pipeline runs on a pair of a dataset (under every condition); empty: all of them.
+using Selection = std::function<bool(int pipeline, int dataset, int pair)>;
+
 // Runs every pipeline on every pair of every dataset under every condition, on `threads` workers.
-// Each image is extracted once per pipeline and condition with a frontend made for it alone, and
+// Each image is extracted once per frontend and condition with a frontend made for it alone, and
 // each pair is voted on with a fresh voting object, so plugins that adapt from frame to frame
-// give the same results whatever the schedule. Results come in a fixed order.
+// give the same results whatever the schedule or the selection. Results come in a fixed order:
+// pipeline, dataset, condition, pair.
 std::vector<PairResult> run_benchmark(const BenchConfig& bench,
-                                      const std::vector<Dataset>& datasets, int threads);
+                                      const std::vector<Dataset>& datasets, int threads,
+                                      const Selection& selected = {});
 
 }  // namespace bearnav::bench

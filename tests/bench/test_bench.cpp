@@ -190,6 +190,169 @@ TEST_F(BenchHarness, UnknownTransformAndKey) {
                         {"bench.json", "/pipelines/0/lable", "label"});
 }
 
+// The report's lines with the timing columns cut off: the last `timing` comma-separated fields of
+// a CSV, or the last `timing` cells of a Markdown table row.
+std::string without_timing(const fs::path& file, int timing) {
+  std::istringstream lines(read_text(file));
+  const char separator = file.extension() == ".md" ? '|' : ',';
+  std::string kept;
+  for (std::string line; std::getline(lines, line);) {
+    size_t cut = line.size() - (separator == '|' && !line.empty() && line.back() == '|');
+    if (separator == ',' || line.rfind("|", 0) == 0)
+      for (int column = 0; column < timing && cut != std::string::npos && cut > 0; ++column)
+        cut = line.rfind(separator, cut - 1);
+    kept += line.substr(0, cut == std::string::npos ? line.size() : cut) + "\n";
+  }
+  return kept;
+}
+
+// Every file a single run writes, compared with the merged one: PNGs and the breakdown byte for
+// byte, the per-pair CSV, summary CSV and Markdown without their timing columns.
+void expect_same_report(const fs::path& single, const fs::path& merged) {
+  size_t files = 0;
+  for (const auto& entry : fs::directory_iterator(single)) {
+    const fs::path name = entry.path().filename();
+    ++files;
+    ASSERT_TRUE(fs::exists(merged / name)) << name;
+    if (name == "pairs.csv") {
+      EXPECT_EQ(pairs_without_times(single), pairs_without_times(merged));
+    } else if (name == "summary.csv" || name == "summary.md") {
+      EXPECT_EQ(without_timing(single / name, 3), without_timing(merged / name, 3)) << name;
+    } else {
+      EXPECT_EQ(read_text(single / name), read_text(merged / name)) << name;
+    }
+  }
+  EXPECT_GE(files, 6u);
+}
+
+// The tiny set with more pairs per image, so that shards must group pairs by image: every map
+// image is also paired with the next view (a false ground truth, which only adds errors).
+void add_shared_image_pairs(const fs::path& folder) {
+  std::ofstream csv(folder / "pairs.csv", std::ios::app);
+  for (int i = 0; i < 5; ++i)
+    csv << "images/m" << i << ".png,images/v" << (i + 1) % 5 << ".png,0,p" << i % 2 << ",a,c\n";
+  csv << "images/v2.png,images/m3.png,0,p1,b,a\n";
+}
+
+TEST_F(BenchHarness, MergedShardsEqualTheSingleRun) {
+  add_shared_image_pairs(dir.path() / "tiny");
+  const std::string common = "--dataset " + data() + " --config " + config();
+  const fs::path single = dir.path() / "single", merged = dir.path() / "merged";
+  ASSERT_EQ(run(common + " --threads 2 --out " + single.string()), 0) << output;
+  std::string shards;
+  for (int k = 3; k >= 1; --k) {  // any order
+    const fs::path shard = dir.path() / ("shard" + std::to_string(k));
+    ASSERT_EQ(run(common + " --threads 1 --shard " + std::to_string(k) + "/3 --out " +
+                  shard.string()), 0) << output;
+    EXPECT_TRUE(fs::exists(shard / "shard.json"));
+    EXPECT_FALSE(fs::exists(shard / "pairs.csv"));  // a shard is not a report
+    shards += " " + shard.string();
+  }
+  ASSERT_EQ(run("merge" + shards + " --out " + merged.string()), 0) << output;
+  expect_same_report(single, merged);
+  EXPECT_NE(read_text(merged / "pairs.csv").find("images/v2.png,images/m3.png"), std::string::npos);
+}
+
+TEST_F(BenchHarness, MergeNamesMissingDuplicatedAndMismatchedShards) {
+  const std::string common = "--dataset " + data() + " --config " + config();
+  const auto shard = [&](const std::string& name) { return (dir.path() / name).string(); };
+  ASSERT_EQ(run(common + " --shard 1/3 --out " + shard("a1")), 0) << output;
+  ASSERT_EQ(run(common + " --shard 2/3 --out " + shard("a2")), 0) << output;
+  ASSERT_EQ(run(common + " --shard 3/3 --out " + shard("a3")), 0) << output;
+  const std::string out = " --out " + shard("merged");
+  expect_one_line_error("merge " + shard("a1") + " " + shard("a3") + out,
+                        {"shard 2/3 is missing"});
+  expect_one_line_error("merge " + shard("a1") + " " + shard("a2") + " " + shard("a2") + " " +
+                            shard("a3") + out,
+                        {shard("a2") + " and " + shard("a2") + " are both shard 2/3"});
+  expect_one_line_error("merge " + shard("a1") + " " + shard("absent") + out,
+                        {shard("absent"), "not a finished shard"});
+
+  // A shard of another split, of another config, and of another dataset.
+  ASSERT_EQ(run(common + " --shard 2/4 --out " + shard("b2")), 0) << output;
+  expect_one_line_error("merge " + shard("a1") + " " + shard("b2") + " " + shard("a3") + out,
+                        {shard("b2"), "shard 2/4", "1/3"});
+  write_text(dir.path() / "other.json", std::string(kOrbBench).replace(
+                                            std::string(kOrbBench).find("500"), 3, "400"));
+  ASSERT_EQ(run("--dataset " + data() + " --config " + (dir.path() / "other.json").string() +
+                " --shard 2/3 --out " + shard("c2")), 0) << output;
+  expect_one_line_error("merge " + shard("a1") + " " + shard("c2") + " " + shard("a3") + out,
+                        {shard("c2"), "another bench config", "other.json"});
+  add_shared_image_pairs(dir.path() / "tiny");
+  ASSERT_EQ(run(common + " --shard 2/3 --out " + shard("d2")), 0) << output;
+  expect_one_line_error("merge " + shard("a1") + " " + shard("d2") + " " + shard("a3") + out,
+                        {shard("d2"), "other datasets", "tiny", "pairs_csv"});
+  // The complete set still merges.
+  ASSERT_EQ(run("merge " + shard("a3") + " " + shard("a1") + " " + shard("a2") + out), 0)
+      << output;
+}
+
+TEST_F(BenchHarness, ShardAndSlurmArguments) {
+  expect_one_line_error("--dataset " + data() + " --config " + config() + " --shard 4/3",
+                        {"--shard", "4/3", "1 <= K <= N"});
+  expect_one_line_error("--dataset " + data() + " --config " + config() + " --submit",
+                        {"--submit", "--slurm"});
+  expect_one_line_error("--dataset " + data() + " --config " + config() + " --slurm 9",
+                        {"--slurm", "5 units of work"});
+}
+
+TEST_F(BenchHarness, SlurmJobsAreAnArrayAndAMergeAfterIt) {
+  const fs::path out = dir.path() / "cluster";
+  ASSERT_EQ(run("--dataset " + data() + " --config " + config() + " --slurm 3 --slurm-opts "
+                "'--partition=short --time=0:10:00' --out " + out.string()), 0) << output;
+  const std::string array = read_text(out / "slurm" / "bench.sbatch");
+  for (const char* line : {"#SBATCH --array=1-3\n", "#SBATCH --partition=short\n",
+                           "#SBATCH --time=0:10:00\n", "--shard \"${SLURM_ARRAY_TASK_ID}/3\"",
+                           "--threads \"${SLURM_CPUS_PER_TASK:-1}\"", "slurm/logs/shard-%A_%a.out"})
+    EXPECT_NE(array.find(line), std::string::npos) << line << " in\n" << array;
+  const std::string merge = read_text(out / "slurm" / "merge.sbatch");
+  EXPECT_NE(merge.find("#SBATCH --kill-on-invalid-dep=yes"), std::string::npos) << merge;
+  EXPECT_NE(merge.find("shards/3-of-3' --out"), std::string::npos) << merge;
+  EXPECT_NE(read_text(out / "slurm" / "submit.sh").find("--dependency=afterok:"),
+            std::string::npos);
+
+  // The plain command lines are the whole job: run them one after the other, as any engine would.
+  std::istringstream commands(read_text(out / "commands.txt"));
+  int lines = 0;
+  for (std::string command; std::getline(commands, command); ++lines)
+    ASSERT_EQ(bearnav::test::run_command(command, &output), 0) << command << "\n" << output;
+  EXPECT_EQ(lines, 4);
+  const fs::path single = dir.path() / "single";
+  ASSERT_EQ(run("--dataset " + data() + " --config " + config() + " --out " + single.string()), 0);
+  expect_same_report(single, out);
+}
+
+// A real set: the 66 pairs of michigan's first place, in the shared layout.
+TEST_F(BenchHarness, MergedShardsEqualTheSingleRunOnRecordedData) {
+  BEARNAV_REQUIRE_SHARED_DATA();
+  const fs::path michigan = bearnav::test::shared_datasets_dir() / "michigan";
+  const fs::path subset = dir.path() / "michigan-p01";
+  fs::create_directories(subset);
+  fs::copy_file(michigan / "dataset.json", subset / "dataset.json");
+  fs::create_directory_symlink(michigan / "images", subset / "images");
+  std::istringstream rows(read_text(michigan / "pairs.csv"));
+  std::string csv, row;
+  std::getline(rows, csv);
+  csv += "\n";
+  while (std::getline(rows, row))
+    if (row.rfind("images/p01/", 0) == 0) csv += row + "\n";
+  write_text(subset / "pairs.csv", csv);
+  const std::string common = "--dataset " + subset.string() + " --config " + config();
+  const fs::path single = dir.path() / "single", merged = dir.path() / "merged";
+  ASSERT_EQ(run(common + " --out " + single.string()), 0) << output;
+  std::string shards;
+  for (int k = 1; k <= 4; ++k) {
+    const fs::path shard = dir.path() / ("shard" + std::to_string(k));
+    ASSERT_EQ(run(common + " --shard " + std::to_string(k) + "/4 --out " + shard.string()), 0)
+        << output;
+    shards += " " + shard.string();
+  }
+  ASSERT_EQ(run("merge" + shards + " --out " + merged.string()), 0) << output;
+  expect_same_report(single, merged);
+  EXPECT_NE(read_text(merged / "summary.csv").find("orb,michigan,recorded,35,66,"),
+            std::string::npos) << read_text(merged / "summary.csv");
+}
+
 TEST_F(BenchHarness, MissingArguments) {
   expect_one_line_error("--config " + config(), {"--dataset"});
   expect_one_line_error("--dataset " + data(), {"--config"});
