@@ -117,8 +117,8 @@ int write_slurm(const Options& options, const bearnav::bench::BenchConfig& bench
   const auto [least, most] =
       std::minmax_element(plan.shard_costs.begin(), plan.shard_costs.end());
   std::fprintf(stderr,
-               "bearnav bench: %d shards of %zu units (expected %.1f-%.1f s each on one core); "
-               "jobs in %s, commands in %s\n",
+               "bearnav bench: %d shards of %zu units (%.1f-%.1f s each on one core by the "
+               "planner's cost model); jobs in %s, commands in %s\n",
                options.slurm, plan.units.size(), *least / 1e6, *most / 1e6,
                submit.parent_path().string().c_str(), (job.out / "commands.txt").string().c_str());
   if (options.submit) bearnav::bench::submit_slurm_jobs(submit);

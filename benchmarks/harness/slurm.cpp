@@ -36,9 +36,11 @@ void make_executable(const fs::path& file) {
   if (error) throw Error(file.string() + ": cannot make it executable (" + error.message() + ")");
 }
 
+// Jobs start in the folder the jobs were written from, where relative plugin_paths resolve.
 std::string sbatch_header(const std::string& name, const std::string& log,
                           const std::vector<std::string>& extra) {
-  std::string text = "#SBATCH --job-name=" + name + "\n#SBATCH --output=" + log + "\n";
+  std::string text = "#SBATCH --job-name=" + name + "\n#SBATCH --output=" + log +
+                     "\n#SBATCH --chdir=" + fs::current_path().string() + "\n";
   for (const std::string& option : extra) text += "#SBATCH " + option + "\n";
   return text;
 }

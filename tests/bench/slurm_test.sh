@@ -5,12 +5,17 @@
 # and the merge job, and compares the merged report with a single run on this machine.
 # Usage: slurm_test.sh BEARNAV_BENCH SHARED_DIR. Exit 77 (ctest: skipped) without Slurm or data.
 set -euo pipefail
+# Bounded in time as a whole: timeout signals the script's process group, so a hung command ends
+# too and the trap below still stops the daemons, before ctest's own limit would kill the script.
+if [ -z "${BEARNAV_SLURM_TEST_BOUNDED:-}" ]; then
+  BEARNAV_SLURM_TEST_BOUNDED=1 exec timeout --kill-after=20 170 bash "$0" "$@"
+fi
 bench=$1
 shared=$2
 deadline=$((SECONDS + 150))
 
 skip() { echo "SKIP: $*"; exit 77; }
-for tool in munged munge slurmctld slurmd sbatch squeue scontrol; do
+for tool in munged munge slurmctld slurmd sbatch squeue sinfo scontrol; do
   command -v "$tool" > /dev/null ||
     skip "$tool not found; install the Debian packages slurm-wlm and munge to run this test"
 done
@@ -28,6 +33,7 @@ stop() {
       [ -f "$log" ] && { echo "--- $log"; tail -n 20 "$log"; }
     done
   fi
+  timeout 10 scancel --user="$(id -un)" > /dev/null 2>&1 || true
   timeout 10 scontrol shutdown > /dev/null 2>&1 || true
   for pidfile in "$tmp/slurmctld.pid" "$tmp/slurmd.pid" "$tmp/munged.pid"; do
     [ -f "$pidfile" ] || continue
@@ -120,7 +126,7 @@ merge_log=$(ls "$tmp"/cluster/slurm/logs/merge-*.out 2> /dev/null || true)
 [ -f "$tmp/cluster/pairs.csv" ] || fail "the merge wrote no report; see $merge_log"
 grep "merged 4 shards" "$merge_log"
 
-"$bench" --dataset "$data" --config "$tmp/bench.json" --out "$tmp/single" --threads 1
+"$bench" --dataset "$data" --config "$tmp/bench.json" --out "$tmp/single" --threads 1 > /dev/null
 
 # Equal to the digit except the timing columns: the last 4 of pairs.csv, the last 3 of the summary.
 same() { cmp -s <("$@" "$tmp/single/$file") <("$@" "$tmp/cluster/$file") || fail "$file differs"; }

@@ -285,6 +285,15 @@ TEST_F(BenchHarness, MergeNamesMissingDuplicatedAndMismatchedShards) {
   // The complete set still merges.
   ASSERT_EQ(run("merge " + shard("a3") + " " + shard("a1") + " " + shard("a2") + out), 0)
       << output;
+
+  // An image that both shards read (v0 is a view of the first and of the last map image) changed
+  // between them.
+  ASSERT_EQ(run(common + " --shard 1/2 --out " + shard("e1")), 0) << output;
+  cv::imwrite((dir.path() / "tiny" / "images" / "v0.png").string(),
+              bearnav::synthetic_pair({480, 240}, 0, 7).view);
+  ASSERT_EQ(run(common + " --shard 2/2 --out " + shard("e2")), 0) << output;
+  expect_one_line_error("merge " + shard("e1") + " " + shard("e2") + out,
+                        {shard("e2"), "other datasets", "image images/v0.png has other pixels"});
 }
 
 TEST_F(BenchHarness, ShardAndSlurmArguments) {
