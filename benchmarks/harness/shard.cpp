@@ -64,14 +64,6 @@ std::string shard_name(const ShardId& id) {
   return std::to_string(id.index) + "/" + std::to_string(id.count);
 }
 
-void write_atomically(const fs::path& file, const std::string& text) {
-  const fs::path temp = file.parent_path() / ("." + file.filename().string() + ".tmp");
-  write_text(temp, text);
-  std::error_code error;
-  fs::rename(temp, file, error);
-  if (error) throw Error(file.string() + ": cannot write the file: " + error.message());
-}
-
 void copy_into(const fs::path& from, const fs::path& to) {
   std::error_code error;
   fs::create_directories(to.parent_path(), error);
@@ -162,8 +154,8 @@ ShardRecord read_record(const fs::path& folder) {
     }
     record.json.at("results").get<size_t>();
   } catch (const std::exception&) {
-    throw Error(file.string() + ": not a shard record of this version of bearnav bench "
-                                "(expected format \"" + std::string(kShardFormat) + "\")");
+    throw Error(file.string() + ": cut short, or not a shard record of this version of bearnav "
+                                "bench (expected format \"" + std::string(kShardFormat) + "\")");
   }
   if (record.id.count < 1 || record.id.index < 1 || record.id.index > record.id.count)
     throw Error(file.string() + ": /shard: expected 1 <= index <= count");
@@ -375,7 +367,8 @@ void write_shard(const fs::path& out, const ShardRun& run, const std::vector<Dat
   record["results"] = results.size();
   record["threads"] = run.threads;
   record["wall_s"] = run.wall_s;
-  write_atomically(out / "shard.json", record.dump(2) + "\n");
+  // Last: a shard killed before or while writing it has no record, or one that does not parse.
+  write_text(out / "shard.json", record.dump(2) + "\n");
 }
 
 MergedShards merge_shards(const std::vector<fs::path>& folders) {

@@ -56,9 +56,9 @@ struct ShardRun {
 };
 
 // Writes into `out`: results.csv (every result at full precision), a copy of the bench config and
-// of each dataset's dataset.json and pairs.csv, and last, replaced atomically, shard.json (shard
-// identity, hashes of the config, the dataset files and the pixels of every image read). A folder
-// without shard.json is not a finished shard.
+// of each dataset's dataset.json and pairs.csv, and last shard.json (shard identity, hashes of
+// the config, the dataset files and the pixels of every image read). A folder without a readable
+// shard.json is not a finished shard.
 void write_shard(const std::filesystem::path& out, const ShardRun& run,
                  const std::vector<Dataset>& datasets, const std::vector<PairResult>& results);
 
