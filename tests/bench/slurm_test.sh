@@ -130,7 +130,8 @@ grep "merged 4 shards" "$merge_log"
 
 # Equal to the digit except the timing columns: the last 4 of pairs.csv, the last 3 of the summary.
 same() { cmp -s <("$@" "$tmp/single/$file") <("$@" "$tmp/cluster/$file") || fail "$file differs"; }
-drop_md_timing() { sed -E '/^\|/ s/( [^|]*\|){3}$//' "$1"; }
+# The summary's rows have 15 cells (17 fields between bars); the tables by place have no timings.
+drop_md_timing() { awk -F'|' -v OFS='|' 'NF == 17 { NF = 13 } { print }' "$1"; }
 for file in pairs.csv summary.csv summary.md breakdown.csv $(cd "$tmp/single" && ls *.png); do
   case $file in
     pairs.csv) same cut -d, -f1-16 ;;

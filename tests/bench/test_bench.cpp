@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -190,18 +191,21 @@ TEST_F(BenchHarness, UnknownTransformAndKey) {
                         {"bench.json", "/pipelines/0/lable", "label"});
 }
 
-// The report's lines with the timing columns cut off: the last `timing` comma-separated fields of
-// a CSV, or the last `timing` cells of a Markdown table row.
-std::string without_timing(const fs::path& file, int timing) {
+// summary.csv, or summary.md, without the last 3 columns of the summary (the timings): every line
+// of the CSV, and the Markdown rows of the summary's 15 cells (16 bars; the tables by place have
+// no timings and stay whole).
+std::string summary_without_timing(const fs::path& file) {
   std::istringstream lines(read_text(file));
-  const char separator = file.extension() == ".md" ? '|' : ',';
+  const bool markdown = file.extension() == ".md";
+  const char separator = markdown ? '|' : ',';
   std::string kept;
   for (std::string line; std::getline(lines, line);) {
-    size_t cut = line.size() - (separator == '|' && !line.empty() && line.back() == '|');
-    if (separator == ',' || line.rfind("|", 0) == 0)
-      for (int column = 0; column < timing && cut != std::string::npos && cut > 0; ++column)
-        cut = line.rfind(separator, cut - 1);
-    kept += line.substr(0, cut == std::string::npos ? line.size() : cut) + "\n";
+    size_t cut = line.size();
+    if (!markdown || std::count(line.begin(), line.end(), '|') == 16) {
+      if (markdown) --cut;  // the closing bar
+      for (int column = 0; column < 3; ++column) cut = line.rfind(separator, cut - 1);
+    }
+    kept += line.substr(0, cut) + "\n";
   }
   return kept;
 }
@@ -217,7 +221,8 @@ void expect_same_report(const fs::path& single, const fs::path& merged) {
     if (name == "pairs.csv") {
       EXPECT_EQ(pairs_without_times(single), pairs_without_times(merged));
     } else if (name == "summary.csv" || name == "summary.md") {
-      EXPECT_EQ(without_timing(single / name, 3), without_timing(merged / name, 3)) << name;
+      EXPECT_EQ(summary_without_timing(single / name), summary_without_timing(merged / name))
+          << name;
     } else {
       EXPECT_EQ(read_text(single / name), read_text(merged / name)) << name;
     }
