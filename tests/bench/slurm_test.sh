@@ -78,6 +78,8 @@ ClusterName=bearnav-test
 SlurmctldHost=localhost(127.0.0.1)
 SlurmctldPort=$ctld_port
 SlurmdPort=$slurmd_port
+# Bind to the address localhost resolves to, loopback, rather than to every interface.
+CommunicationParameters=NoCtldInAddrAny,NoInAddrAny
 AuthType=auth/munge
 AuthInfo=socket=$tmp/munge.sock
 CredType=cred/munge
@@ -105,6 +107,9 @@ EOF
 slurmctld -f "$SLURM_CONF" -i
 slurmd -f "$SLURM_CONF" -N localhost
 wait_for "the node to be idle" bash -c "sinfo -h -o %T | grep -qx idle"
+if command -v ss > /dev/null && ss -ltnp | grep -E '"slurm(ctld|d)"' | grep -v ' 127\.0\.0\.1:'; then
+  fail "a Slurm daemon listens beyond loopback"
+fi
 
 # Michigan's first place: 66 pairs, 11 map images.
 data=$tmp/michigan-p01
