@@ -137,8 +137,9 @@ TEST(Safety, TheStopFlagStopsTheRobot) {
 TEST_F(SimMap, AnExceptionInTheBackendStopsTheRobotAndNamesIt) {
   const RunLog run = repeat_sim(*map_, sim_config({{"faults", {{"throws_at", 2.0}}}}));
   EXPECT_NE(run.error.find("injected fault /faults/throws_at"), std::string::npos) << run.error;
-  ASSERT_FALSE(run.steps.empty());
-  EXPECT_GT(run.steps.back().command.linear, 0.0) << "the robot was moving when it failed";
+  ASSERT_GE(run.steps.size(), 2u);
+  EXPECT_GT(run.steps[run.steps.size() - 2].command.linear, 0.0) << "it was moving when it failed";
+  EXPECT_TRUE(stopped(run.steps.back().command)) << "telemetry ends with the stop";
   EXPECT_LE(run.steps.back().time, 2.05);
 }
 
@@ -149,13 +150,18 @@ TEST_F(SimMap, SilentOdometryStopsTheRobotWithinTheTimeoutAndEndsTheRunNamingIt)
   const RunLog run = repeat_sim(*map_, sim_config({{"faults", {{"odometry_stops_at", fault}}}}));
   EXPECT_NE(run.error.find("odometry went silent"), std::string::npos) << run.error;
   EXPECT_NE(run.error.find("/safety/sensor_timeout"), std::string::npos) << run.error;
-  ASSERT_FALSE(run.steps.empty());
-  // The last step that moved the robot came before the odometry was older than the timeout plus
-  // one control period; after it the guard commanded zero.
+  ASSERT_GE(run.steps.size(), 2u);
+  // Telemetry ends with the stop: zero commanded within the timeout plus one control period of
+  // the fault, with the odometry's age that caused it; every command before it used odometry no
+  // older than the timeout.
   const TelemetryRecord& last = run.steps.back();
+  EXPECT_TRUE(stopped(last.command));
   EXPECT_LE(last.time, fault + 0.5 + 0.1 + 1e-9);
-  EXPECT_GT(last.odometry_age, 0.3) << "telemetry shows the odometry ageing";
-  EXPECT_LE(last.odometry_age, 0.5 + 1e-9);
+  EXPECT_GT(last.odometry_age, 0.5 - 1e-9);
+  const TelemetryRecord& before = run.steps[run.steps.size() - 2];
+  EXPECT_GT(before.command.linear, 0.0);
+  EXPECT_LE(before.odometry_age, 0.5 + 1e-9);
+  EXPECT_GT(before.odometry_age, 0.3) << "telemetry shows the odometry ageing";
 }
 
 TEST_F(SimMap, AStaleCameraFrameIsNeverAlignedAndALongSilenceStopsTheRobot) {
@@ -174,12 +180,14 @@ TEST_F(SimMap, AStaleCameraFrameIsNeverAlignedAndALongSilenceStopsTheRobot) {
   EXPECT_LE(run.steps.back().time, fault + 2.0 + 0.1 + 1e-9);
 }
 
-TEST_F(SimMap, ARobotThatNeverSendsOdometryIsReportedAtStartup) {
+TEST_F(SimMap, OdometryStaleFromTheStartEndsTheRunWithinTheTimeout) {
   RunLog run = repeat_sim(*map_, sim_config({{"faults", {{"odometry_stops_at", 0.0}}}},
                                          {{"safety", {{"startup_timeout", 1.0}}}}));
   // The sim's odometry exists from the start, so a stopped one is stale rather than missing.
   EXPECT_NE(run.error.find("odometry went silent"), std::string::npos) << run.error;
-  EXPECT_TRUE(run.steps.size() <= 6u);
+  ASSERT_FALSE(run.steps.empty());
+  EXPECT_LE(run.steps.back().time, 0.5 + 0.1 + 1e-9);
+  EXPECT_TRUE(stopped(run.steps.back().command));
 }
 
 // A robot whose sensors never report: startup waits, says what for, then fails naming it.

@@ -644,3 +644,58 @@ TEST_F(Ros2Robot, TalksToARobotInAnotherProcessOverLoopback) {
 }
 
 }  // namespace
+
+namespace {
+
+// The safe loop's part in the ros2 backend: it stops the robot when destroyed, says which
+// topics have no publisher, and names the topic and policy of an incompatible QoS.
+
+TEST_F(Ros2Robot, DestroyingTheBackendStopsTheRobot) {
+  RobotPeer peer(91);
+  const dds_entity_t cmd_vel = peer.reader(geometry_msgs_msg_dds__Twist__desc, "rt/cmd_vel");
+  auto robot = make_robot({{"domain_id", 91}});
+  ASSERT_TRUE(wait_for([&] { return matched_writer(cmd_vel); }));
+  robot->command_velocity({0.4, 0.2});
+  geometry_msgs_msg_dds__Twist_ twist{};
+  ASSERT_TRUE(wait_for([&] { return take_twist(cmd_vel, &twist); }));
+  ASSERT_EQ(twist.linear.x, 0.4);
+  robot.reset();  // as when an exception unwinds past the engine
+  ASSERT_TRUE(wait_for([&] { return take_twist(cmd_vel, &twist); }));
+  EXPECT_EQ(twist.linear.x, 0.0);
+  EXPECT_EQ(twist.angular.z, 0.0);
+}
+
+TEST_F(Ros2Robot, InputsSayWhetherAPublisherIsThere) {
+  RobotPeer peer(92);
+  const auto robot = make_robot({{"domain_id", 92}});
+  EXPECT_EQ(robot->describe_input("odometry"),
+            "odometry on /odom (nav_msgs/Odometry, reliable, no publisher)");
+  EXPECT_EQ(robot->describe_input("camera"),
+            "camera on /camera/image_raw (sensor_msgs/Image, best effort, no publisher)");
+  const dds_entity_t odom = peer.writer(nav_msgs_msg_dds__Odometry__desc, "rt/odom", true);
+  ASSERT_TRUE(wait_for([&] { return matched_reader(odom); }));
+  EXPECT_EQ(robot->describe_input("odometry"),
+            "odometry on /odom (nav_msgs/Odometry, reliable, 1 publisher(s))");
+  EXPECT_TRUE(robot->velocity_limits().has_value());
+}
+
+TEST_F(Ros2Robot, AnIncompatibleQosIsAnErrorNamingTheTopicAndPolicy) {
+  RobotPeer peer(93);
+  const auto robot = make_robot({{"domain_id", 93}, {"image_qos", "reliable"}});
+  // A camera driver publishing BEST_EFFORT cannot serve a RELIABLE subscription.
+  peer.writer(sensor_msgs_msg_dds__Image__desc, "rt/camera/image_raw", false);
+  std::string error;
+  wait_for([&] {
+    try {
+      robot->advance(0.01);
+      return false;
+    } catch (const bearnav::Error& e) {
+      error = e.what();
+      return true;
+    }
+  });
+  EXPECT_NE(error.find("/camera/image_raw"), std::string::npos) << error;
+  EXPECT_NE(error.find("policy: reliability"), std::string::npos) << error;
+}
+
+}  // namespace

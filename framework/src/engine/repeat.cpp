@@ -67,8 +67,9 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
   const SafetySettings& safety = settings.safety;
   detail::RobotGuard robot(backend, safety, settings.control_period);
   detail::ControlClock clock(robot, settings.control_period);
-  detail::ObserverFanout observers(backend, hooks);
+  detail::ObserverFanout observers(backend, hooks, /*teaching=*/false);
   RepeatResult result;
+  TelemetryRecord record;
   try {
     detail::wait_for_sensors(robot, clock, safety, use_vision, hooks);
     double age = 0.0;
@@ -77,7 +78,6 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
     double progress_distance = start_distance;
     double progress_time = clock.elapsed();
     const double run_start = progress_time;
-    TelemetryRecord record;
 
     while (true) {
       if (hooks.stop && hooks.stop->load()) {
@@ -86,6 +86,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
       }
       const auto step_start = std::chrono::steady_clock::now();
       const double now = clock.elapsed();
+      record.time = now - run_start;
       const Odometry odometry = detail::fresh_odometry(robot, safety, &record.odometry_age);
       if (odometry.distance > progress_distance + 1e-3) {
         progress_distance = odometry.distance;
@@ -107,7 +108,6 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
       if (record.traversal >= settings.traversals) break;
 
       const ProfileEntry& profile = map.profile_at(distance);
-      record.time = now - run_start;
       record.distance = distance;
       record.odometry = odometry.pose;
       record.ground_truth = ground_truth;
@@ -162,10 +162,10 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
     result.duration = clock.elapsed() - run_start;
     result.overruns = clock.overruns();
   } catch (const std::exception& e) {
-    observers.end(std::string("stopped: ") + e.what());
+    observers.stopped(record, std::string("stopped: ") + e.what());
     throw;  // the guard stops the robot while this unwinds
   } catch (...) {
-    observers.end("stopped by an unknown error");
+    observers.stopped(record, "stopped by an unknown error");
     throw;
   }
   observers.end(result.interrupted ? "interrupted" : result.stalled ? "stalled" : "finished");

@@ -13,7 +13,7 @@ bool finite(const Velocity& v) { return std::isfinite(v.linear) && std::isfinite
 
 std::string seconds_text(double seconds) {
   std::ostringstream out;
-  out.precision(2);
+  out.precision(3);
   out << std::fixed << seconds << " s";
   return out.str();
 }
@@ -202,8 +202,8 @@ CameraFrame current_frame(RobotGuard& robot, const SafetySettings& safety, doubl
   });
 }
 
-ObserverFanout::ObserverFanout(RobotBackend& robot, const RunHooks& hooks)
-    : hooks_(hooks), robot_observer_(robot.observer()) {}
+ObserverFanout::ObserverFanout(RobotBackend& robot, const RunHooks& hooks, bool teaching)
+    : hooks_(hooks), robot_observer_(robot.observer()), teaching_(teaching) {}
 
 void ObserverFanout::step(const StepSnapshot& snapshot) {
   const auto call = [&](bool& failed, const char* who, auto&& work) {
@@ -221,6 +221,16 @@ void ObserverFanout::step(const StepSnapshot& snapshot) {
   if (hooks_.on_step) call(hooks_failed_, "step observer", [&] { hooks_.on_step(snapshot); });
   if (robot_observer_)
     call(robot_failed_, "robot debug output", [&] { robot_observer_->on_step(snapshot); });
+}
+
+void ObserverFanout::stopped(TelemetryRecord last, const std::string& message) {
+  last.command = {};
+  last.correction = 0.0;
+  StepSnapshot snapshot;
+  snapshot.record = &last;
+  snapshot.teaching = teaching_;
+  step(snapshot);
+  end(message);
 }
 
 void ObserverFanout::end(const std::string& message) {

@@ -96,13 +96,17 @@ CameraFrame current_frame(RobotGuard& robot, const SafetySettings& safety, doubl
 // loop: it is reported once through on_status and the observer is not called again.
 class ObserverFanout {
  public:
-  ObserverFanout(RobotBackend& robot, const RunHooks& hooks);
+  ObserverFanout(RobotBackend& robot, const RunHooks& hooks, bool teaching);
   void step(const StepSnapshot& snapshot);
   void end(const std::string& message);
+  // The run failed: one last record with the zero command the guard is about to send (and the
+  // sensor ages that made it), then end().
+  void stopped(TelemetryRecord last, const std::string& message);
 
  private:
   const RunHooks& hooks_;
   StepObserver* robot_observer_;
+  bool teaching_;
   bool hooks_failed_ = false;
   bool robot_failed_ = false;
 };

@@ -37,8 +37,9 @@ TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWri
   const SafetySettings& safety = settings.safety;
   detail::RobotGuard robot(backend, safety, settings.control_period);
   detail::ControlClock clock(robot, settings.control_period);
-  detail::ObserverFanout observers(backend, hooks);
+  detail::ObserverFanout observers(backend, hooks, /*teaching=*/true);
   TeachResult result;
+  TelemetryRecord record;
   try {
     detail::wait_for_sensors(robot, clock, safety, /*need_camera=*/true, hooks);
     double age = 0.0;
@@ -47,7 +48,6 @@ TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWri
     double next_map_distance = 0.0;
     double next_report = 0.0;
     std::optional<Velocity> recorded;
-    TelemetryRecord record;
 
     while (true) {
       if (hooks.stop && hooks.stop->load()) {
@@ -55,6 +55,7 @@ TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWri
         break;
       }
       const double now = clock.elapsed() - run_start;
+      record.time = now;
       if (now >= settings.max_duration) {
         result.timed_out = true;
         break;
@@ -100,7 +101,6 @@ TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWri
         next_map_distance =
             (std::floor(distance / settings.map_spacing + 1e-9) + 1.0) * settings.map_spacing;
       }
-      record.time = now;
       record.distance = distance;
       record.odometry = odometry.pose;
       record.ground_truth = robot.locked([](RobotBackend& r) { return r.ground_truth(); });
@@ -138,10 +138,10 @@ TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWri
     }
     writer.finish(result.path_length);
   } catch (const std::exception& e) {
-    observers.end(std::string("stopped: ") + e.what());
+    observers.stopped(record, std::string("stopped: ") + e.what());
     throw;  // the guard stops the robot while this unwinds
   } catch (...) {
-    observers.end("stopped by an unknown error");
+    observers.stopped(record, "stopped by an unknown error");
     throw;
   }
   observers.end(result.interrupted ? "interrupted" : "finished");

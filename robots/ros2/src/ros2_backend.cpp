@@ -144,7 +144,7 @@ std::string Ros2Backend::describe_input(const std::string& input) const {
                             const char* qos) {
     dds_subscription_matched_status_t matched{};
     dds_get_subscription_matched_status(reader, &matched);
-    return input + " on " + topic + " (" + type + ", " + qos + ", " +
+    return input + " on " + ros_topic_name(topic) + " (" + type + ", " + qos + ", " +
            (matched.current_count > 0 ? std::to_string(matched.current_count) + " publisher(s)"
                                       : std::string("no publisher")) +
            ")";
@@ -175,7 +175,7 @@ void Ros2Backend::check_qos(dds_entity_t endpoint, const std::string& topic, boo
     policy = static_cast<dds_qos_policy_id_t>(status.last_policy_id);
   }
   if (total > 0)
-    throw Error("ros2 robot: " + topic + ": a peer's QoS is incompatible with bearnav's " +
+    throw Error("ros2 robot: " + ros_topic_name(topic) + ": a peer's QoS is incompatible with bearnav's " +
                 (reader ? "subscription" : "publisher") + " (policy: " + policy_name(policy) +
                 "); match the robot's QoS, e.g. /image_qos \"sensor_data\" for a best-effort camera");
 }

@@ -37,4 +37,8 @@ std::string dds_topic_name(const std::string& ros_namespace, const std::string& 
   return "rt" + ros_namespace + ros_topic;
 }
 
+std::string ros_topic_name(const std::string& dds_topic) {
+  return dds_topic.rfind("rt/", 0) == 0 ? dds_topic.substr(2) : dds_topic;
+}
+
 }  // namespace bearnav::ros2

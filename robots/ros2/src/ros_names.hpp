@@ -11,5 +11,7 @@ void check_absolute_ros_name(const std::string& name, const std::string& pointer
 
 // The DDS topic rmw_cyclonedds uses for a ROS topic in a namespace: "rt" + namespace + topic.
 std::string dds_topic_name(const std::string& ros_namespace, const std::string& ros_topic);
+// The ROS name a user configured back from its DDS topic ("rt/robot1/odom" -> "/robot1/odom").
+std::string ros_topic_name(const std::string& dds_topic);
 
 }  // namespace bearnav::ros2
