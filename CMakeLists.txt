@@ -10,6 +10,7 @@ endif()
 
 option(BEARNAV_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(BEARNAV_BUILD_BENCHMARKS "Build the benchmark harness and micro-benchmarks" ON)
+option(BEARNAV_BUILD_FUZZERS "Build the libFuzzer harnesses of tests/fuzz (clang only)" OFF)
 
 include(GNUInstallDirs)
 # One layout for the build tree and the install prefix: executables in bin/, the framework library

@@ -1,9 +1,9 @@
 #include "bench_config.hpp"
 
-#include <fstream>
 #include <set>
 
 #include "bearnav/error.hpp"
+#include "bearnav/file_io.hpp"
 #include "bearnav/params.hpp"
 #include "bearnav/pipeline.hpp"
 #include "night.hpp"
@@ -37,16 +37,6 @@ const nlohmann::json& condition_defaults() {
   static const nlohmann::json defaults =
       nlohmann::json::parse(R"({"label": "", "transforms": []})");
   return defaults;
-}
-
-nlohmann::json read_json(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw Error(file.string() + ": cannot read the bench config (does it exist?)");
-  try {
-    return nlohmann::json::parse(in, nullptr, true, /*ignore_comments=*/true);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw Error(file.string() + ": not valid JSON (" + e.what() + ")");
-  }
 }
 
 std::string value_text(const nlohmann::json& value) {
@@ -128,7 +118,7 @@ std::vector<PipelineRun> expand_pipeline(const nlohmann::json& entry, const std:
 }  // namespace
 
 BenchConfig load_bench_config(const fs::path& file) {
-  const nlohmann::json user = read_json(file);
+  const nlohmann::json user = read_json_file(file, "bench config", /*allow_comments=*/true);
   const std::string origin = file.string();
   try {
     const Params top(merge_checked(bench_defaults(), user, ""));

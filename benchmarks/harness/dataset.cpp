@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "bearnav/error.hpp"
+#include "bearnav/file_io.hpp"
 #include "bearnav/image_io.hpp"
 
 namespace fs = std::filesystem;
@@ -25,20 +26,15 @@ std::vector<std::string> split_csv_line(const std::string& line) {
 
 void read_dataset_json(const fs::path& folder, Dataset& dataset) {
   const fs::path file = folder / "dataset.json";
-  std::ifstream in(file);
-  if (!in) throw Error(file.string() + ": cannot read the file; a dataset folder needs dataset.json");
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(in, nullptr, true, /*ignore_comments=*/true);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw Error(file.string() + ": not valid JSON (" + e.what() + ")");
-  }
+  const nlohmann::json json = read_json_file(file, "dataset.json", /*allow_comments=*/true);
   if (!json.is_object()) throw Error(file.string() + ": expected a JSON object");
   if (!json.contains("tolerance_px") || !json["tolerance_px"].is_number() ||
       !(json["tolerance_px"].get<double>() > 0))
     throw Error(file.string() + ": /tolerance_px: expected a positive number of pixels (35 by "
                                 "the community's convention)");
   dataset.tolerance_px = json["tolerance_px"].get<double>();
+  if (json.contains("name") && !json["name"].is_string())
+    throw Error(file.string() + ": /name: expected a string, got " + json["name"].dump());
   dataset.name = json.value("name", folder.filename().string());
 }
 

@@ -72,10 +72,8 @@ int run(int argc, char** argv) {
                              datasets[i].name + "\" is also the name of " +
                              datasets[j].folder.string() + "; expected distinct dataset names");
   std::error_code ec;
-  fs::create_directories(options.out, ec);
-  if (ec || !fs::is_directory(options.out))
-    throw bearnav::Error(options.out.string() + ": cannot create the output folder (" +
-                         ec.message() + ")");
+  if (fs::exists(options.out, ec) && !fs::is_directory(options.out, ec))
+    throw bearnav::Error(options.out.string() + ": --out: exists and is not a folder");
 
   int threads = options.threads > 0 ? options.threads : bench.threads;
   if (threads <= 0) threads = std::max(1u, std::thread::hardware_concurrency());
@@ -91,6 +89,11 @@ int run(int argc, char** argv) {
   const auto results = bearnav::bench::run_benchmark(bench, datasets, threads);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // Created only now, so that a run that fails leaves no empty output folder behind.
+  fs::create_directories(options.out, ec);
+  if (ec || !fs::is_directory(options.out))
+    throw bearnav::Error(options.out.string() + ": cannot create the output folder (" +
+                         ec.message() + ")");
   std::cout << bearnav::bench::write_report(options.out, bench, datasets, results);
   std::fprintf(stderr, "bearnav bench: %zu results in %.1f s; report in %s\n", results.size(),
                seconds, options.out.string().c_str());

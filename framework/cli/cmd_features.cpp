@@ -1,8 +1,8 @@
 #include <chrono>
 #include <iostream>
 #include <opencv2/core/persistence.hpp>
-#include <unistd.h>
 
+#include "bearnav/file_io.hpp"
 #include "bearnav/image_io.hpp"
 #include "bearnav/pipeline.hpp"
 #include "command.hpp"
@@ -34,18 +34,15 @@ int features_command(int argc, char** argv) {
   ExtractTiming timing;
   const Features features = pipeline->extract(image, &timing);
 
-  const fs::path temp = out.parent_path() /
-                        ("." + out.filename().string() + ".tmp-" + std::to_string(::getpid()) +
-                         extension);
-  {
+  write_file_atomically(out, [&](const fs::path& temp) {
     cv::FileStorage storage(temp.string(), cv::FileStorage::WRITE);
     if (!storage.isOpened()) throw Error(out.string() + ": cannot write (is the folder writable?)");
     storage << "frontend" << pipeline->name();
     storage << "image_width" << image.cols << "image_height" << image.rows;
     cv::write(storage, "keypoints", features.keypoints);
     storage << "descriptors" << features.descriptors;
-  }
-  fs::rename(temp, out);
+    storage.release();
+  });
   std::cout << pipeline->name() << ": " << features.keypoints.size() << " keypoints, "
             << features.descriptors.cols << "-element descriptors, "
             << cv::format("detect %.1f ms, describe %.1f ms", timing.detect_ms, timing.describe_ms)

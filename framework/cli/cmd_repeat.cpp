@@ -30,12 +30,15 @@ int repeat_command(int argc, char** argv) {
   const Map map = Map::load(args.get("map"));
   const PluginRegistry registry = make_registry(config);
 
+  // Opened at the first step, so that a repeat refused before it starts (an incompatible map or
+  // robot) leaves no header-only telemetry file.
   std::unique_ptr<TelemetryWriter> telemetry;
-  if (args.has("telemetry")) telemetry = std::make_unique<TelemetryWriter>(args.get("telemetry"));
   std::vector<TelemetryRecord> steps;
   const RepeatResult result = repeat_from_config(
       config, registry, map, settings,
       [&](const TelemetryRecord& step) {
+        if (!telemetry && args.has("telemetry"))
+          telemetry = std::make_unique<TelemetryWriter>(args.get("telemetry"));
         if (telemetry) telemetry->write(step);
         steps.push_back(step);
       },

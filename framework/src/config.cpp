@@ -1,8 +1,8 @@
 #include "bearnav/config.hpp"
 
+#include "bearnav/file_io.hpp"
+
 #include <algorithm>
-#include <fstream>
-#include <sstream>
 
 namespace fs = std::filesystem;
 
@@ -73,12 +73,6 @@ nlohmann::json normalise_plugin_specs(nlohmann::json user) {
   return user;
 }
 
-std::string strip_json_exception_prefix(const std::string& what) {
-  const auto end = what.find("] ");
-  return what.rfind("[json.exception", 0) == 0 && end != std::string::npos ? what.substr(end + 2)
-                                                                           : what;
-}
-
 }  // namespace
 
 std::string join(const std::vector<std::string>& items, const std::string& separator) {
@@ -145,16 +139,7 @@ Config Config::from_json(const nlohmann::json& user, const std::string& origin) 
 Config Config::builtin_default() { return from_json(nlohmann::json::object(), "built-in default"); }
 
 Config Config::load(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw Error(file.string() + ": cannot read the config file (does it exist?)");
-  std::stringstream text;
-  text << in.rdbuf();
-  nlohmann::json user;
-  try {
-    user = nlohmann::json::parse(text.str(), nullptr, true, /*ignore_comments=*/true);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw Error(file.string() + ": not valid JSON: " + strip_json_exception_prefix(e.what()));
-  }
+  const nlohmann::json user = read_json_file(file, "config file", /*allow_comments=*/true);
   if (!user.is_object())
     throw Error(file.string() + ": expected a JSON object at the top level, got " + shown(user));
   Config config = from_json(user, file.string());

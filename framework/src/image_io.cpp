@@ -2,39 +2,40 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <unistd.h>
 
 #include "bearnav/error.hpp"
+#include "bearnav/file_io.hpp"
 
 namespace fs = std::filesystem;
 
 namespace bearnav {
 
 cv::Mat read_gray_image(const fs::path& file) {
-  std::error_code error;
-  if (!fs::is_regular_file(file, error)) throw Error(file.string() + ": no such image file");
-  cv::Mat image = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
+  require_regular_file(file, "image file");
+  cv::Mat image;
+  try {
+    image = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
+  } catch (const cv::Exception& e) {
+    // OpenCV refuses, by assertion, headers that promise more than 2^30 pixels.
+    const bool too_large = e.err.find("CV_IO_MAX_IMAGE_PIXELS") != std::string::npos;
+    throw Error(file.string() + ": " +
+                (too_large ? "larger than OpenCV's limit of 2^30 pixels"
+                           : "not an image OpenCV can read: " + e.err));
+  }
   if (image.empty())
     throw Error(file.string() + ": not an image OpenCV can read (expected PNG, JPEG, PGM, ...)");
+  if (image.rows < kMinImageSide || image.cols < kMinImageSide)
+    throw Error(file.string() + ": " + std::to_string(image.cols) + "x" +
+                std::to_string(image.rows) + " pixels; expected at least " +
+                std::to_string(kMinImageSide) + " in each direction");
   return image;
 }
 
 void write_image_atomically(const fs::path& file, const cv::Mat& image) {
-  const fs::path temp = file.parent_path() / ("." + file.filename().string() + ".tmp-" +
-                                              std::to_string(::getpid()) + file.extension().string());
-  bool written = false;
-  try {
-    written = cv::imwrite(temp.string(), image);
-  } catch (const cv::Exception& e) {
-    throw Error(file.string() + ": cannot write the image: " + e.msg);
-  }
-  if (!written) throw Error(file.string() + ": cannot write the image (is the folder writable?)");
-  std::error_code error;
-  fs::rename(temp, file, error);
-  if (error) {
-    fs::remove(temp, error);
-    throw Error(file.string() + ": cannot write the image: " + error.message());
-  }
+  write_file_atomically(file, [&](const fs::path& temp) {
+    if (!cv::imwrite(temp.string(), image))
+      throw Error(file.string() + ": cannot write the image (is the folder writable?)");
+  });
 }
 
 cv::Mat to_gray(const cv::Mat& image) {

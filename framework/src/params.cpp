@@ -74,6 +74,20 @@ int Params::integer_in(const std::string& key, int min, int max) const {
   return v.get<int>();
 }
 
+std::uint64_t Params::count(const std::string& key) const {
+  constexpr std::uint64_t kMax = std::uint64_t(1) << 53;
+  const auto& v = at(key);
+  if (!v.is_number_unsigned() || v.get<std::uint64_t>() > kMax)
+    throw ParamError(where(key), "expected an integer in [0, 2^53], got " + shown(v));
+  return v.get<std::uint64_t>();
+}
+
+const nlohmann::json& Params::object(const std::string& key) const {
+  const auto& v = at(key);
+  if (!v.is_object()) throw ParamError(where(key), "expected an object, got " + shown(v));
+  return v;
+}
+
 bool Params::boolean(const std::string& key) const {
   const auto& v = at(key);
   if (!v.is_boolean()) throw ParamError(where(key), "expected true or false, got " + shown(v));

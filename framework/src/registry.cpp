@@ -58,6 +58,12 @@ struct PluginRegistry::Impl {
   }
 
   void load(const fs::path& file) {
+    // dlopen of a FIFO would wait for a writer forever.
+    std::error_code error;
+    if (!fs::is_regular_file(file, error)) {
+      add_problem(file, "not a regular file; a plugin is a shared object (.so)");
+      return;
+    }
     auto library = std::make_shared<boost::dll::shared_library>();
     try {
       library->load(file, boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local);

@@ -37,10 +37,14 @@ cv::Mat procedural_texture(cv::Size size, std::uint32_t seed) {
   cv::Mat texture;
   cv::normalize(accumulated, texture, 30, 220, cv::NORM_MINMAX, CV_8U);
 
-  // Solid shapes add the corners and edges that keypoint detectors respond to.
+  // Solid shapes add the corners and edges that keypoint detectors respond to. Each draw is its
+  // own statement: the order in which a call's arguments are evaluated is up to the compiler, and
+  // these follow the order GCC chose when the published figures were made (right to left).
   const int shapes = size.area() / 900;
   for (int i = 0; i < shapes; ++i) {
-    const cv::Point centre(random.uniform(0, size.width - 1), random.uniform(0, size.height - 1));
+    const int centre_y = random.uniform(0, size.height - 1);
+    const int centre_x = random.uniform(0, size.width - 1);
+    const cv::Point centre(centre_x, centre_y);
     const cv::Scalar shade(random.uniform(0, 255));
     const int extent = random.uniform(3, std::max(4, std::min(size.width, size.height) / 12));
     switch (random.uniform(0, 2)) {
@@ -51,10 +55,12 @@ cv::Mat procedural_texture(cv::Size size, std::uint32_t seed) {
       case 1:
         cv::circle(texture, centre, extent / 2, shade, cv::FILLED, cv::LINE_8);
         break;
-      default:
-        cv::line(texture, centre,
-                 centre + cv::Point(random.uniform(-extent, extent), random.uniform(-extent, extent)),
-                 shade, random.uniform(1, 3), cv::LINE_8);
+      default: {
+        const int thickness = random.uniform(1, 3);
+        const int dy = random.uniform(-extent, extent);
+        const int dx = random.uniform(-extent, extent);
+        cv::line(texture, centre, centre + cv::Point(dx, dy), shade, thickness, cv::LINE_8);
+      }
     }
   }
   cv::GaussianBlur(texture, texture, cv::Size(3, 3), 0.8);

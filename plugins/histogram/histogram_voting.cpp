@@ -3,19 +3,29 @@
 #include <algorithm>
 #include <cmath>
 
+#include "bearnav/error.hpp"
 #include "bearnav/params.hpp"
 #include "bearnav/voting.hpp"
 
 namespace {
 
+// Finer bins than a tenth of a pixel only split the votes of one displacement; the bin count is
+// bounded so that a vote never allocates more than some megabytes.
+constexpr double kMinBinWidth = 0.1;  // as the message below says
+constexpr int kMaxHalfBins = 1 << 20;
+
 class HistogramVoting final : public bearnav::VotingStrategy {
  public:
   explicit HistogramVoting(const bearnav::Params& params)
       : bin_width_(params.positive_number("bin_width")),
-        max_shift_px_(params.non_negative_number("max_shift_px")),
+        max_shift_px_(params.number_in("max_shift_px", 0.0, 1e5)),
         max_vertical_px_(params.non_negative_number("max_vertical_px")),
         inlier_window_bins_(params.number_in("inlier_window_bins", 0.5, 20.0)),
-        min_support_(params.integer_in("min_support", 1, 100000)) {}
+        min_support_(params.integer_in("min_support", 1, 100000)) {
+    if (bin_width_ < kMinBinWidth)
+      throw bearnav::ParamError("/bin_width",
+                                "expected a number >= 0.1, got " + params.raw("bin_width").dump());
+  }
 
   bearnav::VoteResult vote(const std::vector<bearnav::Match>& matches,
                            const cv::Size& image_size) override {
@@ -25,7 +35,14 @@ class HistogramVoting final : public bearnav::VotingStrategy {
     // Bins are centred on multiples of the bin width, so a displacement of -3 px and one of +3 px
     // share the centre bin. floor() (not truncation toward zero) keeps negative bins as wide as
     // positive ones, the defect of the original code.
-    const int half_bins = static_cast<int>(std::ceil(max_shift / bin_width_));
+    const double half_bins_wanted = std::ceil(max_shift / bin_width_);
+    if (half_bins_wanted > kMaxHalfBins)
+      throw bearnav::Error("histogram voting: bin_width " + std::to_string(bin_width_) +
+                           " px over shifts up to " + std::to_string(max_shift) + " px makes " +
+                           std::to_string(2 * half_bins_wanted + 1) + " bins; at most " +
+                           std::to_string(2 * kMaxHalfBins + 1) +
+                           " are allowed (raise bin_width or set max_shift_px)");
+    const int half_bins = static_cast<int>(half_bins_wanted);
     const int bins = 2 * half_bins + 1;
     result.curve_step_px = bin_width_;
     result.curve_origin_px = -(half_bins + 0.5) * bin_width_;

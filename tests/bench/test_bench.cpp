@@ -195,4 +195,42 @@ TEST_F(BenchHarness, MissingArguments) {
   expect_one_line_error("--dataset " + data(), {"--config"});
 }
 
+
+TEST_F(BenchHarness, DatasetJsonWithOverflowOrWrongType) {
+  const std::string file = (dir.path() / "tiny" / "dataset.json").string();
+  write_text(file, R"({"name": "tiny", "tolerance_px": 1e400})");
+  expect_one_line_error("--dataset " + data() + " --config " + config(),
+                        {file + ": not valid JSON: number overflow parsing '1e400'"});
+  write_text(file, R"({"name": 5, "tolerance_px": 35})");
+  expect_one_line_error("--dataset " + data() + " --config " + config(),
+                        {file + ": /name: expected a string, got 5"});
+  write_text(file, R"([{"name": "tiny"}])");
+  expect_one_line_error("--dataset " + data() + " --config " + config(),
+                        {file + ": expected a JSON object"});
+}
+
+TEST_F(BenchHarness, DatasetJsonWithAByteOrderMarkIsRead) {
+  // Windows editors save UTF-8 with a byte order mark; it is not part of the JSON.
+  write_text(dir.path() / "tiny" / "dataset.json",
+             "\xEF\xBB\xBF{\"name\": \"bom\", \"tolerance_px\": 35}");
+  const fs::path out = dir.path() / "out-bom";
+  ASSERT_EQ(run("--dataset " + data() + " --config " + config() + " --out " + out.string() +
+                " --threads 1"),
+            0)
+      << output;
+  EXPECT_NE(read_text(out / "summary.csv").find("bom"), std::string::npos);
+}
+
+TEST_F(BenchHarness, OnePixelHighImageIsRefusedAndLeavesNoOutputFolder) {
+  // Both of one pair, so that their heights agree and only the size check can stop them.
+  for (const char* name : {"tiny/images/m2.png", "tiny/images/v2.png"}) {
+    const cv::Mat image = cv::imread((dir.path() / name).string());
+    cv::imwrite((dir.path() / name).string(), image.rowRange(0, 1));
+  }
+  const fs::path out = dir.path() / "out-thin";
+  expect_one_line_error("--dataset " + data() + " --config " + config() + " --out " + out.string(),
+                        {"pairs.csv: line 4: column map", "m2.png: 480x1 pixels"});
+  EXPECT_FALSE(fs::exists(out));
+}
+
 }  // namespace

@@ -12,7 +12,7 @@ endforeach()
 
 bearnav_add_test(NAME core_tests SOURCES
   config_test.cpp registry_test.cpp histogram_voting_test.cpp matching_test.cpp
-  align_test.cpp cli_test.cpp)
+  align_test.cpp cli_test.cpp synthetic_test.cpp bad_input_test.cpp)
 target_compile_definitions(core_tests PRIVATE BEARNAV_FIXTURE_PLUGIN_DIR="${FIXTURE_PLUGIN_DIR}")
 add_dependencies(core_tests bearnav_cli
   bearnav_fixture_not_a_plugin bearnav_fixture_wrong_abi bearnav_fixture_throwing_factory

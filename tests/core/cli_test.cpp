@@ -119,7 +119,7 @@ TEST_F(CliTest, NonPluginFileOnThePluginPath) {
 
 TEST_F(CliTest, MissingImage) {
   expect_one_line_error(bearnav("align " + path("nothere.png") + " " + path("view.png")),
-                        path("nothere.png") + ": no such image file");
+                        path("nothere.png") + ": cannot read the image file (does it exist?)");
 }
 
 TEST_F(CliTest, FileThatIsNotAnImage) {

@@ -1,9 +1,13 @@
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include <algorithm>
+#include <atomic>
+#include <csignal>
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <thread>
 
 #include "bearnav/map.hpp"
 #include "bearnav/random.hpp"
@@ -279,6 +283,83 @@ TEST(MapInfoCommand, DescribesTheExampleMapAndRejectsAMissingOne) {
   test::TempDir temp;
   EXPECT_NE(test::run_command(bearnav + " map info " + (temp.path() / "none").string(), &output), 0);
   EXPECT_EQ(std::count(output.begin(), output.end(), '\n'), 1) << output;
+}
+
+}  // namespace
+}  // namespace bearnav
+
+namespace bearnav {
+namespace {
+
+// Makes writes past `bytes` fail with EFBIG, as a full disk fails them, while it lives.
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(rlim_t bytes) {
+    ::getrlimit(RLIMIT_FSIZE, &saved_);
+    previous_handler_ = std::signal(SIGXFSZ, SIG_IGN);
+    const rlimit limit{bytes, saved_.rlim_max};
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+  }
+  ~FileSizeLimit() {
+    ::setrlimit(RLIMIT_FSIZE, &saved_);
+    std::signal(SIGXFSZ, previous_handler_);
+  }
+
+ private:
+  rlimit saved_{};
+  void (*previous_handler_)(int);
+};
+
+std::string start_error(const fs::path& dir) {
+  try {
+    MapWriter writer(dir, manifest_for(CV_8U, cv::NORM_HAMMING, 32), {false});
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(MapWriterFailures, FailedFirstCommitLeavesNothingThatBlocksTheNextTeach) {
+  test::TempDir temp;
+  const fs::path created = temp.path() / "created";
+  const fs::path existing = temp.path() / "existing";
+  fs::create_directory(existing);
+  {
+    // The data files' 16-byte headers fit, the first manifest does not.
+    const FileSizeLimit full_disk(64);
+    EXPECT_NE(start_error(created).find("manifest.json: write failed"), std::string::npos);
+    EXPECT_NE(start_error(existing).find("manifest.json: write failed"), std::string::npos);
+  }
+  EXPECT_FALSE(fs::exists(created));
+  EXPECT_TRUE(fs::is_directory(existing) && fs::is_empty(existing));
+  write_map(created, CV_8U, 32, 2);
+  write_map(existing, CV_8U, 32, 2);
+  EXPECT_EQ(Map::load(created).local_maps().size(), 2u);
+  EXPECT_EQ(Map::load(existing).local_maps().size(), 2u);
+}
+
+TEST(MapWriterFailures, OfTwoWritersRacingIntoOneFolderOneWinsAndTheOtherSaysWhy) {
+  test::TempDir temp;
+  for (int round = 0; round < 100; ++round) {
+    const fs::path dir = temp.path() / ("race" + std::to_string(round));
+    std::atomic<int> ready{0};
+    std::string errors[2];
+    auto start = [&](int i) {
+      ++ready;
+      while (ready.load() < 2) {
+      }
+      errors[i] = start_error(dir);
+    };
+    std::thread first(start, 0), second(start, 1);
+    first.join();
+    second.join();
+    EXPECT_EQ(errors[0].empty() + errors[1].empty(), 1) << errors[0] << " / " << errors[1];
+    for (const std::string& error : errors) {
+      EXPECT_EQ(error.find("Success"), std::string::npos) << error;
+      if (!error.empty()) EXPECT_EQ(error.rfind(dir.string(), 0), 0u) << error;
+    }
+    EXPECT_NO_THROW(Map::load(dir));
+  }
 }
 
 }  // namespace

@@ -6,8 +6,11 @@
 
 namespace bearnav {
 
-// Reads an image as 8-bit greyscale; throws Error naming the file when it is missing or not an
-// image OpenCV can decode.
+// Smaller images hold no feature a detector could use, and OpenCV's filters assert on them.
+inline constexpr int kMinImageSide = 8;
+
+// Reads an image as 8-bit greyscale; throws Error naming the file when it is missing, not a regular
+// file, not an image OpenCV can decode, over 2^30 pixels or under kMinImageSide in either direction.
 BEARNAV_API cv::Mat read_gray_image(const std::filesystem::path& file);
 // Writes through a temporary file and a rename, so a reader never sees half an image.
 BEARNAV_API void write_image_atomically(const std::filesystem::path& file, const cv::Mat& image);

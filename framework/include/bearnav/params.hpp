@@ -1,4 +1,5 @@
 #pragma once
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -20,9 +21,12 @@ class BEARNAV_API Params {
   double positive_number(const std::string& key) const;
   double non_negative_number(const std::string& key) const;
   int integer_in(const std::string& key, int min, int max) const;
+  // A non-negative integer (a count of records or bytes) up to 2^53, exact in a double.
+  std::uint64_t count(const std::string& key) const;
   bool boolean(const std::string& key) const;
   std::string string(const std::string& key) const;
   std::string one_of(const std::string& key, const std::vector<std::string>& choices) const;
+  const nlohmann::json& object(const std::string& key) const;
   const nlohmann::json& raw(const std::string& key) const;
   const nlohmann::json& all() const { return values_; }
 

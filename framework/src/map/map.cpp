@@ -30,10 +30,14 @@ class CommittedBytes {
  public:
   CommittedBytes(const std::filesystem::path& file, const detail::CommittedFile& committed,
                  const char* name) {
-    const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+    // O_NONBLOCK: a FIFO in place of a data file must be refused, not waited on.
+    const int fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
     if (fd < 0) throw Error(file.string() + ": cannot open: " + std::strerror(errno));
     struct stat info {};
-    ::fstat(fd, &info);
+    if (::fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
+      ::close(fd);
+      throw Error(file.string() + ": not a regular file; expected the map's " + name);
+    }
     const auto actual = static_cast<std::uint64_t>(info.st_size);
     if (actual < committed.bytes) {
       ::close(fd);
@@ -78,6 +82,14 @@ std::vector<RecordSpan> frame_records(const CommittedBytes& bytes,
   if (version != static_cast<std::uint32_t>(kMapFormatVersion))
     throw Error(file.string() + ": field version: " + std::to_string(version) + ", expected " +
                 std::to_string(kMapFormatVersion));
+  // Every record takes at least its header, so a count the bytes cannot hold is refused before
+  // anything is allocated for it.
+  const std::size_t most = (bytes.size() - detail::kFileHeaderBytes) / detail::kRecordHeaderBytes;
+  if (committed.records > most)
+    throw Error(file.string() + ": manifest.json /files/" + name + "/records commits " +
+                std::to_string(committed.records) + " records, but " +
+                std::to_string(bytes.size()) + " committed bytes hold at most " +
+                std::to_string(most));
   std::vector<RecordSpan> spans(committed.records);
   std::size_t offset = detail::kFileHeaderBytes;
   for (std::size_t i = 0; i < spans.size(); ++i) {

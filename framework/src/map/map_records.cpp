@@ -1,10 +1,12 @@
 #include "map_records.hpp"
 
 #include "bearnav/config.hpp"
+#include "bearnav/file_io.hpp"
+#include "bearnav/params.hpp"
 
+#include <algorithm>
 #include <cstddef>
-#include <fstream>
-#include <sstream>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -42,55 +44,63 @@ std::string norm_name(int cv_norm) { return name_in(norms(), cv_norm); }
 namespace detail {
 namespace {
 
-// Reads typed fields of the manifest; a missing or mistyped one names the file and JSON pointer.
+// Wider than any camera, and small enough that width x height fits an int.
+constexpr int kMaxImageSide = 1 << 15;
+constexpr int kMaxDescriptorLength = 1 << 16;
+
+// Reads typed fields of the manifest with Params; a missing or mistyped one names the file and the
+// JSON pointer.
 class ManifestReader {
  public:
   ManifestReader(const nlohmann::json& root, std::string file)
       : root_(root), file_(std::move(file)) {}
 
-  const nlohmann::json& at(const std::string& pointer) const {
-    const nlohmann::json::json_pointer ptr(pointer);
-    if (!root_.contains(ptr)) fail(pointer, "missing");
-    return root_.at(ptr);
+  // Reads the last key of `pointer` from the object its parent pointer names.
+  template <class Read>
+  auto read(const std::string& pointer, Read&& read_key) const {
+    const auto slash = pointer.rfind('/');
+    const std::string parent = pointer.substr(0, slash);
+    const nlohmann::json::json_pointer at(parent);
+    try {
+      const Params params(root_.contains(at) ? root_.at(at) : nlohmann::json(), parent);
+      return read_key(params, pointer.substr(slash + 1));
+    } catch (const ParamError& e) {
+      fail(e.pointer(), e.problem());
+    }
   }
-  double number(const std::string& pointer) const {
-    const auto& value = at(pointer);
-    if (!value.is_number()) fail(pointer, "expected a number");
-    return value.get<double>();
-  }
+
   double non_negative(const std::string& pointer) const {
-    const double value = number(pointer);
-    if (!(value >= 0.0)) fail(pointer, "expected a non-negative number");
-    return value;
+    return read(pointer, [](const Params& p, const std::string& key) {
+      return p.non_negative_number(key);
+    });
   }
   std::uint64_t count(const std::string& pointer) const {
-    const auto& value = at(pointer);
-    if (!value.is_number_unsigned()) fail(pointer, "expected a non-negative integer");
-    return value.get<std::uint64_t>();
+    return read(pointer, [](const Params& p, const std::string& key) { return p.count(key); });
+  }
+  int integer(const std::string& pointer, int min, int max) const {
+    return read(pointer, [&](const Params& p, const std::string& key) {
+      return p.integer_in(key, min, max);
+    });
   }
   std::string string(const std::string& pointer) const {
-    const auto& value = at(pointer);
-    if (!value.is_string()) fail(pointer, "expected a string");
-    return value.get<std::string>();
+    return read(pointer, [](const Params& p, const std::string& key) { return p.string(key); });
   }
   bool boolean(const std::string& pointer) const {
-    const auto& value = at(pointer);
-    if (!value.is_boolean()) fail(pointer, "expected true or false");
-    return value.get<bool>();
+    return read(pointer, [](const Params& p, const std::string& key) { return p.boolean(key); });
   }
-  const nlohmann::json& object(const std::string& pointer) const {
-    const auto& value = at(pointer);
-    if (!value.is_object()) fail(pointer, "expected an object");
-    return value;
+  nlohmann::json object(const std::string& pointer) const {
+    return read(pointer, [](const Params& p, const std::string& key) {
+      return nlohmann::json(p.object(key));
+    });
   }
   int code(const std::string& pointer, const std::vector<std::pair<int, std::string>>& table) const {
-    const std::string name = string(pointer);
     std::vector<std::string> choices;
-    for (const auto& [value, known] : table) {
-      if (known == name) return value;
-      choices.push_back(known);
-    }
-    fail(pointer, "expected one of " + join(choices) + ", got \"" + name + "\"");
+    for (const auto& entry : table) choices.push_back(entry.second);
+    const std::string name = read(pointer, [&](const Params& p, const std::string& key) {
+      return p.one_of(key, choices);
+    });
+    return std::find_if(table.begin(), table.end(), [&](const auto& e) { return e.second == name; })
+        ->first;
   }
   [[noreturn]] void fail(const std::string& pointer, const std::string& problem) const {
     throw Error(file_ + ": " + pointer + ": " + problem);
@@ -278,28 +288,21 @@ nlohmann::json manifest_to_json(const ManifestContents& contents) {
 
 ManifestContents read_manifest(const std::filesystem::path& directory) {
   const std::filesystem::path file = directory / kManifestFile;
-  std::ifstream in(file);
-  if (!in) {
-    if (!std::filesystem::is_directory(directory))
-      throw Error(directory.string() + ": not a map folder (no such directory)");
+  if (!std::filesystem::is_directory(directory))
+    throw Error(directory.string() + ": not a map folder (no such directory)");
+  std::error_code error;
+  if (!std::filesystem::exists(std::filesystem::symlink_status(file, error)))
     throw Error(file.string() +
                 ": missing; this folder holds no committed map (a teach that ended before its "
                 "first commit leaves none)");
-  }
-  std::stringstream text;
-  text << in.rdbuf();
-  nlohmann::json root;
-  try {
-    root = nlohmann::json::parse(text.str());
-  } catch (const nlohmann::json::parse_error& e) {
-    throw Error(file.string() + ": not valid JSON: " + e.what());
-  }
+  const nlohmann::json root = read_json_file(file, "map manifest", /*allow_comments=*/false);
+  if (!root.is_object()) throw Error(file.string() + ": expected a JSON object at the top level");
   const ManifestReader reader(root, file.string());
   if (reader.string("/format") != "bearnav-map")
     reader.fail("/format", "expected \"bearnav-map\"");
   ManifestContents contents;
   MapManifest& m = contents.manifest;
-  m.format_version = static_cast<int>(reader.count("/format_version"));
+  m.format_version = reader.integer("/format_version", 0, std::numeric_limits<int>::max());
   if (m.format_version != kMapFormatVersion)
     reader.fail("/format_version", "this build reads version " +
                                        std::to_string(kMapFormatVersion) + ", the map is version " +
@@ -311,9 +314,9 @@ ManifestContents read_manifest(const std::filesystem::path& directory) {
   m.descriptor = reader.object("/frontend/descriptor");
   m.descriptor_info.type = reader.code("/descriptor/type", descriptor_types());
   m.descriptor_info.norm = reader.code("/descriptor/norm", norms());
-  m.descriptor_info.length = static_cast<int>(reader.count("/descriptor/length"));
-  m.camera.width = static_cast<int>(reader.count("/camera/width"));
-  m.camera.height = static_cast<int>(reader.count("/camera/height"));
+  m.descriptor_info.length = reader.integer("/descriptor/length", 0, kMaxDescriptorLength);
+  m.camera.width = reader.integer("/camera/width", 0, kMaxImageSide);
+  m.camera.height = reader.integer("/camera/height", 0, kMaxImageSide);
   m.camera.horizontal_fov_rad = reader.non_negative("/camera/horizontal_fov_rad");
   m.robot = reader.object("/robot");
   m.map_spacing = reader.non_negative("/map_spacing");

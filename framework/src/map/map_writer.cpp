@@ -1,10 +1,13 @@
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
 #include <ctime>
+#include <vector>
 
+#include "bearnav/file_io.hpp"
 #include "bearnav/map.hpp"
 #include "map_records.hpp"
 
@@ -15,12 +18,74 @@ namespace {
   throw Error(file.string() + ": " + what + ": " + std::strerror(errno));
 }
 
+std::string utc_now_iso8601() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  ::gmtime_r(&now, &utc);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return text;
+}
+
+// Creates the map folder, or takes an empty existing one. Returns whether it created the folder.
+bool prepare_directory(const std::filesystem::path& directory) {
+  const auto refuse = [&] {
+    throw Error(directory.string() +
+                ": already exists and is not an empty folder; a map is never written over "
+                "another, so choose a new --map folder or remove this one");
+  };
+  std::error_code error;
+  if (directory.has_parent_path()) {
+    std::filesystem::create_directories(directory.parent_path(), error);
+    if (error)
+      throw Error(directory.parent_path().string() + ": cannot create the folder: " +
+                  error.message());
+  }
+  if (::mkdir(directory.c_str(), 0755) == 0) return true;
+  const int mkdir_error = errno;
+  if (mkdir_error != EEXIST)
+    throw Error(directory.string() + ": cannot create the map folder: " +
+                std::strerror(mkdir_error));
+  if (!std::filesystem::is_directory(directory, error) ||
+      !std::filesystem::is_empty(directory, error) || error)
+    refuse();
+  return false;
+}
+
+// What a MapWriter made before its first commit; removed again when that commit fails, so a
+// failed start (disk full, a folder taken by a racing teach) leaves nothing that blocks the next
+// teach, and never touches files that another writer created.
+struct StartedMap {
+  explicit StartedMap(const std::filesystem::path& dir)
+      : directory(dir), created_directory(prepare_directory(dir)) {}
+  ~StartedMap() {
+    if (committed) return;
+    for (const auto& file : created_files) ::unlink(file.c_str());
+    if (created_directory) ::rmdir(directory.c_str());
+  }
+  StartedMap(const StartedMap&) = delete;
+  StartedMap& operator=(const StartedMap&) = delete;
+  void created(const std::filesystem::path& file) { created_files.push_back(file); }
+
+  std::filesystem::path directory;
+  bool created_directory;
+  std::vector<std::filesystem::path> created_files;
+  bool committed = false;
+};
+
 // An append-only data file that knows how much of it has been handed to the kernel.
 class AppendFile {
  public:
-  AppendFile(std::filesystem::path path, const std::string& header) : path_(std::move(path)) {
+  // O_EXCL: of two teaches racing into one empty folder, the second fails here.
+  AppendFile(StartedMap& start, std::filesystem::path path, const std::string& header)
+      : path_(std::move(path)) {
     fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-    if (fd_ < 0) fail_io(path_, "cannot create");
+    if (fd_ < 0) {
+      if (errno == EEXIST)
+        throw Error(path_.string() + ": already exists; another teach is writing this map folder");
+      fail_io(path_, "cannot create");
+    }
+    start.created(path_);
     append(header);
   }
   ~AppendFile() {
@@ -50,69 +115,16 @@ class AppendFile {
   std::uint64_t bytes_ = 0;
 };
 
-void sync_directory(const std::filesystem::path& directory) {
-  const int fd = ::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) fail_io(directory, "cannot open to sync");
-  const int rc = ::fsync(fd);
-  ::close(fd);
-  if (rc != 0) fail_io(directory, "fsync failed");
-}
-
-void write_file_atomically(const std::filesystem::path& file, const std::string& text, bool sync) {
-  const std::filesystem::path temp = file.string() + ".tmp";
-  {
-    const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) fail_io(temp, "cannot create");
-    std::size_t done = 0;
-    while (done < text.size()) {
-      const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
-      if (n < 0 && errno == EINTR) continue;
-      if (n < 0) {
-        ::close(fd);
-        fail_io(temp, "write failed");
-      }
-      done += static_cast<std::size_t>(n);
-    }
-    if (sync && ::fsync(fd) != 0) {
-      ::close(fd);
-      fail_io(temp, "fsync failed");
-    }
-    ::close(fd);
-  }
-  if (::rename(temp.c_str(), file.c_str()) != 0) fail_io(file, "cannot replace");
-  if (sync) sync_directory(file.parent_path());
-}
-
-std::string utc_now_iso8601() {
-  const std::time_t now = std::time(nullptr);
-  std::tm utc{};
-  ::gmtime_r(&now, &utc);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &utc);
-  return text;
-}
-
-std::filesystem::path prepare_directory(const std::filesystem::path& directory) {
-  std::error_code error;
-  if (std::filesystem::exists(directory, error)) {
-    if (!std::filesystem::is_directory(directory) || !std::filesystem::is_empty(directory))
-      throw Error(directory.string() +
-                  ": already exists and is not an empty folder; a map is never written over "
-                  "another, so choose a new --map folder or remove this one");
-  } else if (!std::filesystem::create_directories(directory, error) || error) {
-    throw Error(directory.string() + ": cannot create the map folder: " + error.message());
-  }
-  return directory;
-}
-
 }  // namespace
 
 struct MapWriter::Impl {
   Impl(const std::filesystem::path& dir, MapManifest m, MapWriteOptions o)
-      : directory(prepare_directory(dir)),
+      : start(dir),
+        directory(dir),
         options(o),
-        profile(directory / detail::kProfileFile, detail::file_header(detail::kProfileMagic)),
-        local_maps(directory / detail::kLocalMapsFile,
+        profile(start, directory / detail::kProfileFile,
+                detail::file_header(detail::kProfileMagic)),
+        local_maps(start, directory / detail::kLocalMapsFile,
                    detail::file_header(detail::kLocalMapsMagic)) {
     contents.manifest = std::move(m);
     contents.manifest.format_version = kMapFormatVersion;
@@ -131,8 +143,10 @@ struct MapWriter::Impl {
     contents.local_maps = {local_map_records, local_maps.bytes()};
     write_file_atomically(directory / detail::kManifestFile,
                           detail::manifest_to_json(contents).dump(2) + "\n", options.fsync);
+    start.committed = true;
   }
 
+  StartedMap start;
   std::filesystem::path directory;
   MapWriteOptions options;
   detail::ManifestContents contents;
