@@ -169,6 +169,9 @@ int run(int argc, char** argv) {
                              datasets[j].folder.string() + "; expected distinct dataset names");
   if (options.slurm) return write_slurm(options, bench, datasets);
 
+  std::error_code ec;
+  if (fs::exists(options.out, ec) && !fs::is_directory(options.out, ec))
+    throw bearnav::Error(options.out.string() + ": --out: exists and is not a folder");
   bearnav::bench::Selection selected;
   std::optional<bearnav::bench::ShardPlan> plan;
   if (options.shard) {
@@ -177,9 +180,10 @@ int run(int argc, char** argv) {
     for (size_t d = 0; d < datasets.size(); ++d)
       bearnav::bench::read_images(datasets[d], bearnav::bench::shard_images(
                                                    *plan, *options.shard, datasets[d], d));
+    // A shard marks its folder unfinished at once, so that a merge never takes a killed one.
+    create_folder(options.out);
+    bearnav::bench::start_shard(options.out);
   }
-  create_folder(options.out);
-  if (options.shard) bearnav::bench::start_shard(options.out);
 
   int threads = options.threads > 0 ? options.threads : bench.threads;
   if (threads <= 0) threads = std::max(1u, std::thread::hardware_concurrency());
@@ -212,6 +216,8 @@ int run(int argc, char** argv) {
                  options.out.string().c_str());
     return 0;
   }
+  // Created only now, so that a run that fails leaves no empty output folder behind.
+  create_folder(options.out);
   std::cout << bearnav::bench::write_report(options.out, bench, datasets, results);
   std::fprintf(stderr, "bearnav bench: %zu results in %.1f s; report in %s\n", results.size(),
                seconds, options.out.string().c_str());

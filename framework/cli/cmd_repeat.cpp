@@ -30,13 +30,16 @@ int repeat_command(int argc, char** argv) {
   const Map map = Map::load(args.get("map"));
   const PluginRegistry registry = make_registry(config);
 
+  // Opened at the first step, so that a repeat refused before it starts (an incompatible map or
+  // robot) leaves no header-only telemetry file.
   std::unique_ptr<TelemetryWriter> telemetry;
-  if (args.has("telemetry")) telemetry = std::make_unique<TelemetryWriter>(args.get("telemetry"));
   std::vector<TelemetryRecord> steps;
   RunHooks hooks;
   hooks.stop = stop_on_interrupt();
   hooks.on_status = [](const std::string& line) { std::cerr << line << std::endl; };
   hooks.on_step = [&](const StepSnapshot& snapshot) {
+    if (!telemetry && args.has("telemetry"))
+      telemetry = std::make_unique<TelemetryWriter>(args.get("telemetry"));
     if (telemetry) telemetry->write(*snapshot.record);
     steps.push_back(*snapshot.record);
   };
