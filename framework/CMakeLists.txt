@@ -1,5 +1,13 @@
 file(GLOB_RECURSE BEARNAV_FRAMEWORK_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(bearnav SHARED ${BEARNAV_FRAMEWORK_SOURCES})
+# Each matcher kernel is built for its instruction set alone and called only on CPUs that have it
+# (framework/src/match/binary_index.cpp), so the library still runs on older CPUs.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set_source_files_properties(src/match/kernel_scalar.cpp PROPERTIES COMPILE_OPTIONS "-mpopcnt")
+  set_source_files_properties(src/match/kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
+  set_source_files_properties(src/match/kernel_avx512.cpp PROPERTIES
+    COMPILE_OPTIONS "-mavx512f;-mavx512vpopcntdq")
+endif()
 add_library(bearnav::bearnav ALIAS bearnav)
 target_include_directories(bearnav PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -1,7 +1,6 @@
 #include "bearnav/pipeline.hpp"
 
 #include <chrono>
-#include <opencv2/features2d.hpp>
 
 #include "bearnav/error.hpp"
 #include "bearnav/image_io.hpp"
@@ -14,8 +13,6 @@ using Clock = std::chrono::steady_clock;
 double elapsed_ms(Clock::time_point since) {
   return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
 }
-
-const char* norm_name(int norm) { return norm == cv::NORM_HAMMING ? "Hamming" : "L2"; }
 
 }  // namespace
 
@@ -55,45 +52,11 @@ Features FeaturePipeline::extract(const cv::Mat& image, ExtractTiming* timing) c
   return features;
 }
 
-std::vector<Match> match_features(const Features& map, const Features& view,
-                                  const MatchingParams& params) {
-  if (map.keypoints.empty() || view.keypoints.empty()) return {};
-  if (map.info.norm != view.info.norm || map.descriptors.type() != view.descriptors.type() ||
-      map.descriptors.cols != view.descriptors.cols)
-    throw Error(std::string("cannot match ") + norm_name(map.info.norm) + " descriptors of " +
-                std::to_string(map.descriptors.cols) + " elements against " +
-                norm_name(view.info.norm) + " descriptors of " +
-                std::to_string(view.descriptors.cols) + " elements");
-  cv::BFMatcher matcher(map.info.norm);
-  std::vector<std::vector<cv::DMatch>> knn;
-  // query: the current view, train: the map, so every view feature votes at most once
-  matcher.knnMatch(view.descriptors, map.descriptors, knn, params.ratio < 1.0 ? 2 : 1);
-
-  std::vector<int> best_view_for_map;
-  if (params.cross_check) {
-    std::vector<cv::DMatch> reverse;
-    matcher.match(map.descriptors, view.descriptors, reverse);
-    best_view_for_map.assign(map.keypoints.size(), -1);
-    for (const auto& m : reverse) best_view_for_map[m.queryIdx] = m.trainIdx;
-  }
-
-  std::vector<Match> matches;
-  for (const auto& candidates : knn) {
-    if (candidates.empty()) continue;
-    const cv::DMatch& best = candidates[0];
-    if (params.ratio < 1.0 && candidates.size() > 1 &&
-        !(best.distance < params.ratio * candidates[1].distance))
-      continue;
-    if (params.cross_check && best_view_for_map[best.trainIdx] != best.queryIdx) continue;
-    matches.push_back({map.keypoints[best.trainIdx].pt, view.keypoints[best.queryIdx].pt,
-                       best.distance});
-  }
-  return matches;
-}
-
 Aligner::Aligner(std::shared_ptr<const FeaturePipeline> pipeline, MatchingParams matching,
                  std::shared_ptr<VotingStrategy> voting)
-    : pipeline_(std::move(pipeline)), matching_(matching), voting_(std::move(voting)) {}
+    : pipeline_(std::move(pipeline)), matching_(matching), voting_(std::move(voting)) {
+  matching_.max_vertical_px = voting_->max_vertical_displacement();
+}
 
 AlignResult Aligner::align(const cv::Mat& map_image, const cv::Mat& view_image) const {
   if (map_image.rows != view_image.rows)

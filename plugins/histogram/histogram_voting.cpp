@@ -65,6 +65,8 @@ class HistogramVoting final : public bearnav::VotingStrategy {
     return result;
   }
 
+  double max_vertical_displacement() const override { return max_vertical_px_; }
+
  private:
   // The fuller bin wins; a tie goes to the bin with fuller neighbours, then to the smaller shift,
   // so the result never depends on the order of the matches.

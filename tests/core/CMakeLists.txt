@@ -11,7 +11,7 @@ foreach(fixture not_a_plugin wrong_abi throwing_factory constant_voting)
 endforeach()
 
 bearnav_add_test(NAME core_tests SOURCES
-  config_test.cpp registry_test.cpp histogram_voting_test.cpp matching_test.cpp
+  config_test.cpp registry_test.cpp histogram_voting_test.cpp matching_test.cpp matcher_paths_test.cpp
   align_test.cpp cli_test.cpp)
 target_compile_definitions(core_tests PRIVATE BEARNAV_FIXTURE_PLUGIN_DIR="${FIXTURE_PLUGIN_DIR}")
 add_dependencies(core_tests bearnav_cli

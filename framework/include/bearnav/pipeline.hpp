@@ -1,4 +1,5 @@
 #pragma once
+#include <limits>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
@@ -48,10 +49,16 @@ class BEARNAV_API FeaturePipeline {
 struct MatchingParams {
   double ratio = 0.7;        // Lowe's test: best distance < ratio * second best; 1 disables it
   bool cross_check = false;  // keep a pair only if each is the other's nearest neighbour
+  // Only pairs with |view y - map y| <= this are candidates, for every neighbour above. Not read
+  // from the config: an Aligner takes it from its voting strategy (max_vertical_displacement()),
+  // the one place the limit is set, since pairs beyond it could not vote anyway.
+  double max_vertical_px = std::numeric_limits<double>::infinity();
 };
 
-// Brute-force matching with the descriptor's declared norm. Throws Error when the two feature
-// sets have different descriptor types.
+// Exact brute-force matching with the descriptor's declared norm: the same pairs as cv::BFMatcher
+// (knnMatch with a mask for the vertical limit; equal distances go to the lower index), computed
+// on the fastest path this CPU runs (matcher.hpp). Throws Error when the two feature sets have
+// different descriptor types.
 BEARNAV_API std::vector<Match> match_features(const Features& map, const Features& view,
                                               const MatchingParams& params);
 

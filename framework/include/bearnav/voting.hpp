@@ -1,4 +1,5 @@
 #pragma once
+#include <limits>
 #include <opencv2/core.hpp>
 #include <vector>
 
@@ -35,6 +36,12 @@ class BEARNAV_API VotingStrategy : public Plugin {
  public:
   ~VotingStrategy() override;
   virtual VoteResult vote(const std::vector<Match>& matches, const cv::Size& image_size) = 0;
+
+  // Matches whose |view y - map y| exceeds this never count in vote(). The Aligner gives it to the
+  // matcher, which then considers only such candidates: the limit lives here alone.
+  virtual double max_vertical_displacement() const {
+    return std::numeric_limits<double>::infinity();
+  }
 };
 
 }  // namespace bearnav

@@ -1,0 +1,50 @@
+// The search loop shared by the vector kernels. Each kernel's translation unit, built for its
+// instruction set, instantiates it with its own operations (`Isa`, in an anonymous namespace).
+#pragma once
+#include <cstddef>
+
+#include "binary_index.hpp"
+
+namespace bearnav::matching {
+
+// Isa provides: type V of kLanes 32-bit lanes; ones() (all bits set); load(p);
+// distances<kWords>(block, query, words) (Hamming distance of the query to each lane's
+// descriptor); key(distance, bits, order) = distance << bits | order; outside(first, begin, end)
+// (all ones in the lanes whose position first + lane is outside [begin, end), zero elsewhere);
+// bit_or, min_u32, max_u32 and store(p, v).
+template <class Isa, int kWords>
+void scan_blocks(const uint32_t* query, const BinaryTrain& train, int begin, int end,
+                 uint32_t keys[2]) {
+  using V = typename Isa::V;
+  constexpr int kLanes = Isa::kLanes;
+  const int words = kWords ? kWords : train.words;
+  V first = Isa::ones(), second = Isa::ones();
+  for (int b = begin / kLanes, last = (end - 1) / kLanes; b <= last && begin < end; ++b) {
+    const int at = b * kLanes;
+    const uint32_t* block = train.data.data() + static_cast<size_t>(at) * words;
+    V key = Isa::key(Isa::template distances<kWords>(block, query, words), train.index_bits,
+                     train.order.data() + at);
+    if (at < begin || at + kLanes > end) key = Isa::bit_or(key, Isa::outside(at, begin, end));
+    // keep each lane's two smallest keys
+    const V larger = Isa::max_u32(first, key);
+    first = Isa::min_u32(first, key);
+    second = Isa::min_u32(second, larger);
+  }
+  uint32_t firsts[kLanes], seconds[kLanes];
+  Isa::store(firsts, first);
+  Isa::store(seconds, second);
+  reduce_lanes(firsts, seconds, kLanes, keys);
+}
+
+// The common descriptor lengths (32 and 64 bytes) get loops the compiler unrolls.
+template <class Isa>
+void nearest_two_blocks(const uint32_t* query, const BinaryTrain& train, int begin, int end,
+                        uint32_t keys[2]) {
+  switch (train.words) {
+    case 8: return scan_blocks<Isa, 8>(query, train, begin, end, keys);
+    case 16: return scan_blocks<Isa, 16>(query, train, begin, end, keys);
+    default: return scan_blocks<Isa, 0>(query, train, begin, end, keys);
+  }
+}
+
+}  // namespace bearnav::matching
