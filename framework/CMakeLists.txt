@@ -4,7 +4,7 @@ add_library(bearnav SHARED ${BEARNAV_FRAMEWORK_SOURCES})
 # (framework/src/match/binary_index.cpp), so the library still runs on older CPUs.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(src/match/kernel_scalar.cpp PROPERTIES COMPILE_OPTIONS "-mpopcnt")
-  set_source_files_properties(src/match/kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
+  set_source_files_properties(src/match/kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
   set_source_files_properties(src/match/kernel_avx512.cpp PROPERTIES
     COMPILE_OPTIONS "-mavx512f;-mavx512vpopcntdq")
 endif()

@@ -20,7 +20,8 @@ const char* const kDefaultConfig = R"json({
   // No ratio test: under seasonal change a true match's second neighbour is nearly as close
   // (foliage, snow, facades), so Lowe's 0.7 discarded ~85% of true matches on the shared sets
   // and left half the pairs inconclusive; the histogram tolerates the extra false matches.
-  "matching": {"ratio": 1.0, "cross_check": false},
+  // prune_vertical: candidates only within the voting's vertical limit (faster; changes estimates)
+  "matching": {"ratio": 1.0, "cross_check": false, "prune_vertical": false},
   "voting": {"name": "histogram", "params": {}},
   // the robot backend plugin that teach and repeat drive
   "robot": {"name": "sim", "params": {}},

@@ -55,7 +55,9 @@ Features FeaturePipeline::extract(const cv::Mat& image, ExtractTiming* timing) c
 Aligner::Aligner(std::shared_ptr<const FeaturePipeline> pipeline, MatchingParams matching,
                  std::shared_ptr<VotingStrategy> voting)
     : pipeline_(std::move(pipeline)), matching_(matching), voting_(std::move(voting)) {
-  matching_.max_vertical_px = voting_->max_vertical_displacement();
+  matching_.max_vertical_px = matching_.prune_vertical
+                                  ? voting_->max_vertical_displacement()
+                                  : std::numeric_limits<double>::infinity();
 }
 
 AlignResult Aligner::align(const cv::Mat& map_image, const cv::Mat& view_image) const {
@@ -127,7 +129,11 @@ std::shared_ptr<FeaturePipeline> make_pipeline(const Config& config,
 MatchingParams make_matching(const Config& config) {
   return config.annotate([&] {
     const Params section = config.section("/matching");
-    return MatchingParams{section.number_in("ratio", 0.0, 1.0), section.boolean("cross_check")};
+    MatchingParams matching;
+    matching.ratio = section.number_in("ratio", 0.0, 1.0);
+    matching.cross_check = section.boolean("cross_check");
+    matching.prune_vertical = section.boolean("prune_vertical");
+    return matching;
   });
 }
 

@@ -103,7 +103,8 @@ const bearnav::PluginDescriptor descriptor{
     R"({
       "bin_width": 20,            // px per histogram bin
       "max_shift_px": 0,          // largest |shift| considered, px; 0 = the image width
-      "max_vertical_px": 100,     // matches displaced more than this vertically do not vote
+      "max_vertical_px": 100,     // matches displaced more than this vertically do not vote (with
+                                  // matching's prune_vertical, nor are they candidates)
       "inlier_window_bins": 1.5,  // matches this many bins around the winner are inliers
       "min_support": 3            // fewer inliers than this is inconclusive
     })",

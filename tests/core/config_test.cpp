@@ -79,7 +79,7 @@ TEST(Config, TopLevelMustBeAnObject) {
 
 TEST(Config, UnknownKeySuggestsTheNearestOne) {
   EXPECT_EQ(load_error(R"({"matching": {"ratoi": 0.7}})"),
-            "/matching/ratoi: unknown key (did you mean \"ratio\"?); valid keys: cross_check, ratio");
+            "/matching/ratoi: unknown key (did you mean \"ratio\"?); valid keys: cross_check, prune_vertical, ratio");
   EXPECT_EQ(load_error(R"({"featur": {}})").rfind("/featur: unknown key (did you mean \"feature\"?)", 0),
             0u);
 }

@@ -67,7 +67,13 @@ std::vector<MatchingParams> all_modes() {
   std::vector<MatchingParams> modes;
   for (double ratio : {1.0, 0.8})
     for (bool cross : {false, true})
-      for (double limit : {kNoLimit, 40.0, 0.0}) modes.push_back({ratio, cross, limit});
+      for (double limit : {kNoLimit, 40.0, 0.0}) {
+        MatchingParams mode;
+        mode.ratio = ratio;
+        mode.cross_check = cross;
+        mode.max_vertical_px = limit;
+        modes.push_back(mode);
+      }
   return modes;
 }
 
@@ -122,10 +128,10 @@ TEST(MatcherPaths, UnknownPathIsRefusedWithTheValidOnes) {
 }
 
 // Lengths the shipped descriptors have (16, 32, 64 bytes), ones that need padding, and one over
-// the kernels' 256 bytes; counts that do not fill the last block of 16, 8 or 4.
+// the kernels' 512 bytes; counts that do not fill the last block of 16, 8 or 4.
 TEST(MatcherPaths, RandomDescriptorsMatchBFMatcherOnEveryPath) {
   int seed = 10;
-  for (int bytes : {16, 32, 64, 20, 3, 120, 300})
+  for (int bytes : {16, 32, 64, 20, 3, 120, 512, 600})
     for (auto [map_count, view_count] : {std::pair{1, 1}, {7, 19}, {333, 250}}) {
       const Features map = random_features(map_count, bytes, ++seed, 0);
       const Features view = random_features(view_count, bytes, ++seed, 0);
@@ -173,16 +179,43 @@ TEST(MatcherPaths, RealDescriptorsOfASeasonalPairMatchBFMatcherOnEveryPath) {
                           "michigan p01 m01/m06");
 }
 
-TEST(MatcherPaths, FloatDescriptorsMatchBFMatcherUnderTheVerticalLimit) {
+// SURF's 64 and 128 values, an odd length, and rows repeated so that distances tie exactly.
+TEST(MatcherPaths, FloatDescriptorsMatchBFMatcherOnEveryPath) {
   cv::RNG rng(3);
-  Features map, view;
-  for (Features* f : {&map, &view}) {
-    f->info = {cv::NORM_L2, CV_32F, 64};
-    f->descriptors.create(200, 64, CV_32F);
-    rng.fill(f->descriptors, cv::RNG::NORMAL, 0, 1);
-    for (int i = 0; i < 200; ++i) f->keypoints.emplace_back(cv::Point2f(i, rng.uniform(0.f, 300.f)), 7.f);
+  for (int dims : {64, 128, 7})
+    for (int distinct : {0, 4}) {
+      cv::Mat palette(std::max(distinct, 1), dims, CV_32F);
+      rng.fill(palette, cv::RNG::NORMAL, 0, 1);
+      Features map, view;
+      for (Features* f : {&map, &view}) {
+        f->info = {cv::NORM_L2, CV_32F, dims};
+        const int count = f == &map ? 211 : 150;
+        f->descriptors.create(count, dims, CV_32F);
+        rng.fill(f->descriptors, cv::RNG::NORMAL, 0, 1);
+        for (int i = 0; distinct && i < count; ++i)
+          palette.row(rng.uniform(0, distinct)).copyTo(f->descriptors.row(i));
+        for (int i = 0; i < count; ++i)
+          f->keypoints.emplace_back(cv::Point2f(i, std::floor(rng.uniform(0.f, 300.f))), 7.f);
+      }
+      expect_all_paths_agree(map, view, std::to_string(dims) + " floats, " +
+                                            std::to_string(distinct) + " distinct");
+    }
+}
+
+TEST(MatcherPaths, RealSurfDescriptorsMatchBFMatcherOnEveryPath) {
+  const SyntheticPair pair = synthetic_pair({640, 480}, 31, 5);
+  for (bool upright : {true, false}) {
+    const Config config = Config::from_json(
+        {{"feature", {{"detector", {{"name", "surf"}, {"params", {{"max_features", 1600},
+                                                                   {"upright", upright}}}}}}}},
+        "test config");
+    const auto pipeline = make_pipeline(config, test::build_registry());
+    const Features map = pipeline->extract(pair.map);
+    const Features view = pipeline->extract(pair.view);
+    ASSERT_GT(map.keypoints.size(), 300u);
+    ASSERT_EQ(map.descriptors.type(), CV_32F);
+    expect_all_paths_agree(map, view, upright ? "upright surf" : "surf");
   }
-  expect_all_paths_agree(map, view, "SURF-like L2");
 }
 
 }  // namespace

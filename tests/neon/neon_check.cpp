@@ -66,11 +66,11 @@ int main() {
           for (double limit : {double(INFINITY), 40.0, 0.0})
             for (bool train_is_map : {true, false}) {
               const bool sorted = !std::isinf(limit);
-              const BinaryTrain reference = make_train(train_set.rows.data(), train_count, bytes,
+              const Train reference = make_train(train_set.rows.data(), train_count, bytes,
                                                        bytes, train_set.ys.data(), sorted, 1);
-              const BinaryTrain laned = make_train(train_set.rows.data(), train_count, bytes, bytes,
+              const Train laned = make_train(train_set.rows.data(), train_count, bytes, bytes,
                                                    train_set.ys.data(), sorted, kernel.lanes);
-              const BinaryTrain queries = make_train(query_set.rows.data(), query_count, bytes,
+              const Train queries = make_train(query_set.rows.data(), query_count, bytes,
                                                      bytes, query_set.ys.data(), false, 1);
               for (int q = 0; q < query_count; ++q) {
                 int begin, end;
@@ -100,7 +100,30 @@ int main() {
               }
             }
         }
-    std::printf("%s equals scalar\n", kernel.name);
+    // float distances: any order of summation, within the bound the matcher relies on
+    for (int dims : {64, 128, 7}) {
+      const int count = 77;
+      std::vector<float> values(static_cast<size_t>(count + 1) * dims);
+      for (auto& v : values) v = static_cast<float>(next_random() % 2000001) / 1e6f - 1.f;
+      std::vector<float> ys(count + 1, 0.f);
+      const auto* bytes = reinterpret_cast<const uint8_t*>(values.data());
+      const Train reference = make_train(bytes, count, dims * 4, dims * 4, ys.data(), false, 1);
+      const Train laned = make_train(bytes, count, dims * 4, dims * 4, ys.data(), false, kernel.lanes);
+      const Train query = make_train(bytes + static_cast<size_t>(count) * dims * 4, 1, dims * 4,
+                                     dims * 4, ys.data(), false, 1);
+      for (auto [begin, end] : {std::pair{0, count}, {3, 41}, {17, 18}}) {
+        std::vector<float> expected(end - begin), got(end - begin);
+        scalar->squared_l2(query.data.data(), reference, begin, end, expected.data());
+        kernel.squared_l2(query.data.data(), laned, begin, end, got.data());
+        for (int i = 0; i < end - begin; ++i)
+          if (std::abs(got[i] - expected[i]) > 8.f * (dims + 4) * 0x1p-24f * expected[i]) {
+            std::printf("FAIL %s: %d floats, position %d: %.9g, scalar %.9g\n", kernel.name, dims,
+                        begin + i, got[i], expected[i]);
+            return 1;
+          }
+      }
+    }
+    std::printf("%s equals scalar (Hamming), agrees within the bound (L2)\n", kernel.name);
   }
   if (kernels_checked == 0) {
     std::printf("FAIL: no vector kernel runs here\n");

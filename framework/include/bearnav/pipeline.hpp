@@ -49,9 +49,12 @@ class BEARNAV_API FeaturePipeline {
 struct MatchingParams {
   double ratio = 0.7;        // Lowe's test: best distance < ratio * second best; 1 disables it
   bool cross_check = false;  // keep a pair only if each is the other's nearest neighbour
-  // Only pairs with |view y - map y| <= this are candidates, for every neighbour above. Not read
-  // from the config: an Aligner takes it from its voting strategy (max_vertical_displacement()),
-  // the one place the limit is set, since pairs beyond it could not vote anyway.
+  // Only pairs with |view y - map y| <= max_vertical_px are candidates, for every neighbour above.
+  // The limit is not read from the config: when prune_vertical is set, an Aligner takes it from
+  // its voting strategy (max_vertical_displacement()), the one place the limit is set. Pruning
+  // changes estimates (a view feature whose nearest map feature lies beyond the limit, a match
+  // the vote discards, pairs with its nearest one within the limit instead), so it is opt-in.
+  bool prune_vertical = false;
   double max_vertical_px = std::numeric_limits<double>::infinity();
 };
 

@@ -37,8 +37,9 @@ class BEARNAV_API VotingStrategy : public Plugin {
   ~VotingStrategy() override;
   virtual VoteResult vote(const std::vector<Match>& matches, const cv::Size& image_size) = 0;
 
-  // Matches whose |view y - map y| exceeds this never count in vote(). The Aligner gives it to the
-  // matcher, which then considers only such candidates: the limit lives here alone.
+  // Matches whose |view y - map y| exceeds this never count in vote(). With matching's
+  // prune_vertical the Aligner gives it to the matcher, which then considers only candidates
+  // within it: the limit lives here alone.
   virtual double max_vertical_displacement() const {
     return std::numeric_limits<double>::infinity();
   }

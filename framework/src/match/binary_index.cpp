@@ -19,9 +19,9 @@ bool keys_fit(int count, int bytes) {
          static_cast<uint32_t>(count) < (1u << index_bits_for(bytes));
 }
 
-BinaryTrain make_train(const uint8_t* rows, int count, int bytes, size_t stride, const float* ys,
+Train make_train(const uint8_t* rows, int count, int bytes, size_t stride, const float* ys,
                        bool sort_by_y, int lanes) {
-  BinaryTrain train;
+  Train train;
   train.count = count;
   train.words = (bytes + 7) / 8 * 2;
   train.lanes = lanes;
@@ -46,7 +46,7 @@ BinaryTrain make_train(const uint8_t* rows, int count, int bytes, size_t stride,
   return train;
 }
 
-void window(const BinaryTrain& train, float y, double limit, bool train_is_map, int& begin,
+void window(const Train& train, float y, double limit, bool train_is_map, int& begin,
             int& end) {
   if (std::isinf(limit)) {
     begin = 0;
@@ -95,13 +95,13 @@ void reduce_lanes(const uint32_t* firsts, const uint32_t* seconds, int lanes, ui
 const std::vector<Kernel>& compiled_kernels() {
   static const std::vector<Kernel> kernels{
 #if defined(__x86_64__)
-      {"avx512", 16, &nearest_two_avx512},
-      {"avx2", 8, &nearest_two_avx2},
+      {"avx512", 16, &nearest_two_avx512, &squared_l2_avx512},
+      {"avx2", 8, &nearest_two_avx2, &squared_l2_avx2},
 #endif
 #if defined(__aarch64__)
-      {"neon", 4, &nearest_two_neon},
+      {"neon", 4, &nearest_two_neon, &squared_l2_neon},
 #endif
-      {"scalar", 1, &nearest_two_scalar},
+      {"scalar", 1, &nearest_two_scalar, &squared_l2_scalar},
   };
   return kernels;
 }
@@ -111,7 +111,7 @@ bool cpu_supports(const Kernel& kernel) {
 #if defined(__x86_64__)
   if (name == "avx512")
     return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vpopcntdq");
-  if (name == "avx2") return __builtin_cpu_supports("avx2");
+  if (name == "avx2") return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
   // built for the popcnt instruction, which x86-64 CPUs before 2008 lack
   if (name == "scalar") return __builtin_cpu_supports("popcnt");
   return false;

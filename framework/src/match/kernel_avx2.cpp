@@ -1,6 +1,6 @@
 // AVX2, which has no vector popcount: 8 descriptors at a time, bits counted per nibble by table
-// lookup (Mula's method), byte counts summed before they are widened. Built with -mavx2; called
-// only when the CPU has it.
+// lookup (Mula's method), byte counts summed before they are widened; floats by fused multiply-add.
+// Built with -mavx2 -mfma; called only when the CPU has both.
 #include "binary_index.hpp"
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -50,13 +50,25 @@ struct Avx2 {
   static V min_u32(V a, V b) { return _mm256_min_epu32(a, b); }
   static V max_u32(V a, V b) { return _mm256_max_epu32(a, b); }
   static void store(uint32_t* p, V v) { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), v); }
+  using F = __m256;
+  static F fzero() { return _mm256_setzero_ps(); }
+  static F fload(const uint32_t* p) { return _mm256_loadu_ps(reinterpret_cast<const float*>(p)); }
+  static F fbroadcast(uint32_t word) { return _mm256_set1_ps(as_float(word)); }
+  static F fsub(F a, F b) { return _mm256_sub_ps(a, b); }
+  static F fadd(F a, F b) { return _mm256_add_ps(a, b); }
+  static F fmadd(F a, F b, F c) { return _mm256_fmadd_ps(a, b, c); }
+  static void fstore(float* p, F f) { _mm256_storeu_ps(p, f); }
 };
 
 }  // namespace
 
-void nearest_two_avx2(const uint32_t* query, const BinaryTrain& train, int begin, int end,
+void nearest_two_avx2(const uint32_t* query, const Train& train, int begin, int end,
                       uint32_t keys[2]) {
   nearest_two_blocks<Avx2>(query, train, begin, end, keys);
+}
+
+void squared_l2_avx2(const uint32_t* query, const Train& train, int begin, int end, float* out) {
+  squared_l2_blocks<Avx2>(query, train, begin, end, out);
 }
 
 }  // namespace bearnav::matching

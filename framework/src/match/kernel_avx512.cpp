@@ -1,4 +1,5 @@
-// AVX-512 with VPOPCNTDQ: 16 descriptors at a time, one popcount per 32-bit word. Built with
+// AVX-512 with VPOPCNTDQ: 16 descriptors at a time, one popcount (or one fused multiply-add of a
+// float) per 32-bit word. Built with
 // -mavx512f -mavx512vpopcntdq; called only when the CPU has both.
 #include "binary_index.hpp"
 #if defined(__x86_64__)
@@ -40,13 +41,25 @@ struct Avx512 {
   static V min_u32(V a, V b) { return _mm512_min_epu32(a, b); }
   static V max_u32(V a, V b) { return _mm512_max_epu32(a, b); }
   static void store(uint32_t* p, V v) { _mm512_storeu_si512(p, v); }
+  using F = __m512;
+  static F fzero() { return _mm512_setzero_ps(); }
+  static F fload(const uint32_t* p) { return _mm512_loadu_ps(p); }
+  static F fbroadcast(uint32_t word) { return _mm512_set1_ps(as_float(word)); }
+  static F fsub(F a, F b) { return _mm512_sub_ps(a, b); }
+  static F fadd(F a, F b) { return _mm512_add_ps(a, b); }
+  static F fmadd(F a, F b, F c) { return _mm512_fmadd_ps(a, b, c); }
+  static void fstore(float* p, F f) { _mm512_storeu_ps(p, f); }
 };
 
 }  // namespace
 
-void nearest_two_avx512(const uint32_t* query, const BinaryTrain& train, int begin, int end,
+void nearest_two_avx512(const uint32_t* query, const Train& train, int begin, int end,
                         uint32_t keys[2]) {
   nearest_two_blocks<Avx512>(query, train, begin, end, keys);
+}
+
+void squared_l2_avx512(const uint32_t* query, const Train& train, int begin, int end, float* out) {
+  squared_l2_blocks<Avx512>(query, train, begin, end, out);
 }
 
 }  // namespace bearnav::matching

@@ -38,13 +38,25 @@ struct Neon {
   static V min_u32(V a, V b) { return vminq_u32(a, b); }
   static V max_u32(V a, V b) { return vmaxq_u32(a, b); }
   static void store(uint32_t* p, V v) { vst1q_u32(p, v); }
+  using F = float32x4_t;
+  static F fzero() { return vdupq_n_f32(0.f); }
+  static F fload(const uint32_t* p) { return vreinterpretq_f32_u32(vld1q_u32(p)); }
+  static F fbroadcast(uint32_t word) { return vdupq_n_f32(as_float(word)); }
+  static F fsub(F a, F b) { return vsubq_f32(a, b); }
+  static F fadd(F a, F b) { return vaddq_f32(a, b); }
+  static F fmadd(F a, F b, F c) { return vfmaq_f32(c, a, b); }
+  static void fstore(float* p, F f) { vst1q_f32(p, f); }
 };
 
 }  // namespace
 
-void nearest_two_neon(const uint32_t* query, const BinaryTrain& train, int begin, int end,
+void nearest_two_neon(const uint32_t* query, const Train& train, int begin, int end,
                       uint32_t keys[2]) {
   nearest_two_blocks<Neon>(query, train, begin, end, keys);
+}
+
+void squared_l2_neon(const uint32_t* query, const Train& train, int begin, int end, float* out) {
+  squared_l2_blocks<Neon>(query, train, begin, end, out);
 }
 
 }  // namespace bearnav::matching

@@ -5,9 +5,11 @@
 
 namespace bearnav::matching {
 
-void nearest_two_scalar(const uint32_t* query, const BinaryTrain& train, int begin, int end,
-                        uint32_t keys[2]) {
-  const int pairs = train.words / 2;
+namespace {
+
+template <int kPairs>  // 64-bit words per descriptor; 0: train.words / 2
+void scan_rows(const uint32_t* query, const Train& train, int begin, int end, uint32_t keys[2]) {
+  const int pairs = kPairs ? kPairs : train.words / 2;
   uint64_t q[kMaxBytes / 8];
   std::memcpy(q, query, pairs * 8);
   uint32_t first = kNoKey, second = kNoKey;
@@ -31,6 +33,30 @@ void nearest_two_scalar(const uint32_t* query, const BinaryTrain& train, int beg
   }
   keys[0] = first;
   keys[1] = second;
+}
+
+}  // namespace
+
+// The common descriptor lengths (32 and 64 bytes) get loops the compiler unrolls.
+void nearest_two_scalar(const uint32_t* query, const Train& train, int begin, int end,
+                        uint32_t keys[2]) {
+  switch (train.words) {
+    case 8: return scan_rows<4>(query, train, begin, end, keys);
+    case 16: return scan_rows<8>(query, train, begin, end, keys);
+    default: return scan_rows<0>(query, train, begin, end, keys);
+  }
+}
+
+void squared_l2_scalar(const uint32_t* query, const Train& train, int begin, int end, float* out) {
+  float q[kMaxBytes / 4];
+  std::memcpy(q, query, train.words * 4);
+  for (int p = begin; p < end; ++p) {
+    float row[kMaxBytes / 4];
+    std::memcpy(row, train.data.data() + static_cast<size_t>(p) * train.words, train.words * 4);
+    float sum = 0.f;
+    for (int w = 0; w < train.words; ++w) sum += (row[w] - q[w]) * (row[w] - q[w]);
+    out[p - begin] = sum;
+  }
 }
 
 }  // namespace bearnav::matching

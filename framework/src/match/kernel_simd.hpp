@@ -1,7 +1,9 @@
 // The search loop shared by the vector kernels. Each kernel's translation unit, built for its
 // instruction set, instantiates it with its own operations (`Isa`, in an anonymous namespace).
 #pragma once
+#include <algorithm>
 #include <cstddef>
+#include <cstring>
 
 #include "binary_index.hpp"
 
@@ -11,9 +13,10 @@ namespace bearnav::matching {
 // distances<kWords>(block, query, words) (Hamming distance of the query to each lane's
 // descriptor); key(distance, bits, order) = distance << bits | order; outside(first, begin, end)
 // (all ones in the lanes whose position first + lane is outside [begin, end), zero elsewhere);
-// bit_or, min_u32, max_u32 and store(p, v).
+// bit_or, min_u32, max_u32 and store(p, v). For floats: type F of kLanes floats; fzero(), fload(p)
+// (32-bit words as floats), fbroadcast(word), fsub, fmadd(a, b, c) = a * b + c, fstore(p, f).
 template <class Isa, int kWords>
-void scan_blocks(const uint32_t* query, const BinaryTrain& train, int begin, int end,
+void scan_blocks(const uint32_t* query, const Train& train, int begin, int end,
                  uint32_t keys[2]) {
   using V = typename Isa::V;
   constexpr int kLanes = Isa::kLanes;
@@ -38,13 +41,55 @@ void scan_blocks(const uint32_t* query, const BinaryTrain& train, int begin, int
 
 // The common descriptor lengths (32 and 64 bytes) get loops the compiler unrolls.
 template <class Isa>
-void nearest_two_blocks(const uint32_t* query, const BinaryTrain& train, int begin, int end,
+void nearest_two_blocks(const uint32_t* query, const Train& train, int begin, int end,
                         uint32_t keys[2]) {
   switch (train.words) {
     case 8: return scan_blocks<Isa, 8>(query, train, begin, end, keys);
     case 16: return scan_blocks<Isa, 16>(query, train, begin, end, keys);
     default: return scan_blocks<Isa, 0>(query, train, begin, end, keys);
   }
+}
+
+template <class Isa, int kWords>
+void scan_squared_l2(const uint32_t* query, const Train& train, int begin, int end, float* out) {
+  using F = typename Isa::F;
+  constexpr int kLanes = Isa::kLanes;
+  const int words = kWords ? kWords : train.words;  // even
+  for (int b = begin / kLanes, last = (end - 1) / kLanes; b <= last && begin < end; ++b) {
+    const int at = b * kLanes;
+    const uint32_t* block = train.data.data() + static_cast<size_t>(at) * words;
+    // four sums, so that the additions do not wait on each other
+    F sums[4] = {Isa::fzero(), Isa::fzero(), Isa::fzero(), Isa::fzero()};
+    for (int w = 0; w < words; ++w) {
+      const F d = Isa::fsub(Isa::fload(block + w * kLanes), Isa::fbroadcast(query[w]));
+      sums[w % 4] = Isa::fmadd(d, d, sums[w % 4]);
+    }
+    const F sum = Isa::fadd(Isa::fadd(sums[0], sums[1]), Isa::fadd(sums[2], sums[3]));
+    const int from = std::max(at, begin), to = std::min(at + kLanes, end);
+    if (from == at && to == at + kLanes) {
+      Isa::fstore(out + (at - begin), sum);
+    } else {
+      float lanes[kLanes];
+      Isa::fstore(lanes, sum);
+      std::copy(lanes + (from - at), lanes + (to - at), out + (from - begin));
+    }
+  }
+}
+
+// SURF's 64 and 128 values get loops the compiler unrolls.
+template <class Isa>
+void squared_l2_blocks(const uint32_t* query, const Train& train, int begin, int end, float* out) {
+  switch (train.words) {
+    case 64: return scan_squared_l2<Isa, 64>(query, train, begin, end, out);
+    case 128: return scan_squared_l2<Isa, 128>(query, train, begin, end, out);
+    default: return scan_squared_l2<Isa, 0>(query, train, begin, end, out);
+  }
+}
+
+inline float as_float(uint32_t word) {
+  float f;
+  std::memcpy(&f, &word, 4);
+  return f;
 }
 
 }  // namespace bearnav::matching

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <opencv2/core/hal/hal.hpp>
 #include <opencv2/features2d.hpp>
 
 #include "bearnav/error.hpp"
@@ -35,10 +36,10 @@ std::vector<NearestTwo> nearest_kernel(const Features& train, const Features& qu
                                        const matching::Kernel& kernel) {
   const int bytes = train.descriptors.cols;
   const std::vector<float> train_y = ys_of(train), query_y = ys_of(queries);
-  const matching::BinaryTrain candidates =
+  const matching::Train candidates =
       matching::make_train(train.descriptors.data, train.descriptors.rows, bytes,
                            train.descriptors.step, train_y.data(), !std::isinf(limit), kernel.lanes);
-  const matching::BinaryTrain rows =
+  const matching::Train rows =
       matching::make_train(queries.descriptors.data, queries.descriptors.rows, bytes,
                            queries.descriptors.step, query_y.data(), false, 1);
   const uint32_t index_mask = (1u << candidates.index_bits) - 1;
@@ -53,6 +54,59 @@ std::vector<NearestTwo> nearest_kernel(const Features& train, const Features& qu
       if (keys[k] == matching::kNoKey) break;
       nearest[q].index[k] = static_cast<int>(keys[k] & index_mask);
       nearest[q].distance[k] = static_cast<float>(keys[k] >> candidates.index_bits);
+    }
+  }
+  return nearest;
+}
+
+// Float descriptors: the kernel's fast distances pick the few candidates that can be among the two
+// nearest, which are then measured with OpenCV's own function (what cv::BFMatcher computes, bit
+// for bit), so distances and ties are BFMatcher's.
+std::vector<NearestTwo> nearest_l2(const Features& train, const Features& queries,
+                                   bool train_is_map, double limit,
+                                   const matching::Kernel& kernel) {
+  const int dims = train.descriptors.cols;
+  const std::vector<float> train_y = ys_of(train), query_y = ys_of(queries);
+  const matching::Train candidates =
+      matching::make_train(train.descriptors.data, train.descriptors.rows, dims * 4,
+                           train.descriptors.step, train_y.data(), !std::isinf(limit), kernel.lanes);
+  const matching::Train rows =
+      matching::make_train(queries.descriptors.data, queries.descriptors.rows, dims * 4,
+                           queries.descriptors.step, query_y.data(), false, 1);
+  // A sum of n non-negative rounded squares is within a relative (n + 2) 2^-24 of the exact one,
+  // whatever the order; the margin covers both sums twice over, and the rounding of the root.
+  const float slack = 8.f * (dims + 4) * 0x1p-24f + 0x1p-20f;
+  std::vector<float> fast(candidates.count);
+  std::vector<NearestTwo> nearest(queries.descriptors.rows);
+  for (int q = 0; q < queries.descriptors.rows; ++q) {
+    int begin, end;
+    matching::window(candidates, query_y[q], limit, train_is_map, begin, end);
+    kernel.squared_l2(rows.data.data() + static_cast<size_t>(q) * rows.words, candidates, begin,
+                      end, fast.data());
+    float first = INFINITY, second = INFINITY;
+    for (int i = 0; i < end - begin; ++i) {
+      second = std::min(second, std::max(first, fast[i]));
+      first = std::min(first, fast[i]);
+    }
+    const float threshold = second * (1.f + slack) / (1.f - slack) + 1e-30f;
+    NearestTwo& n = nearest[q];
+    const float* query = queries.descriptors.ptr<float>(q);
+    for (int p = begin; p < end; ++p) {
+      if (!(fast[p - begin] <= threshold)) continue;
+      const int index = static_cast<int>(candidates.order[p]);
+      const float d = std::sqrt(cv::hal::normL2Sqr_(query, train.descriptors.ptr<float>(index), dims));
+      auto before = [&](int k) {
+        return n.index[k] < 0 || d < n.distance[k] || (d == n.distance[k] && index < n.index[k]);
+      };
+      if (before(0)) {
+        n.index[1] = n.index[0];
+        n.distance[1] = n.distance[0];
+        n.index[0] = index;
+        n.distance[0] = d;
+      } else if (before(1)) {
+        n.index[1] = index;
+        n.distance[1] = d;
+      }
     }
   }
   return nearest;
@@ -131,15 +185,18 @@ std::vector<Match> match_features_on(const std::string& path, const Features& ma
                 std::to_string(map.descriptors.cols) + " elements against " +
                 norm_name(view.info.norm) + " descriptors of " +
                 std::to_string(view.descriptors.cols) + " elements");
-  const int bytes = map.descriptors.cols;
+  const int cols = map.descriptors.cols;
   const int largest = std::max(map.descriptors.rows, view.descriptors.rows);
-  if (map.info.norm != cv::NORM_HAMMING || map.descriptors.type() != CV_8U ||
-      !matching::keys_fit(largest, bytes))
-    kernel = nullptr;
+  const bool binary = map.info.norm == cv::NORM_HAMMING && map.descriptors.type() == CV_8U &&
+                      matching::keys_fit(largest, cols);
+  const bool real = map.info.norm == cv::NORM_L2 && map.descriptors.type() == CV_32F &&
+                    cols * 4 <= matching::kMaxBytes;
+  if (!binary && !real) kernel = nullptr;
   const double limit = params.max_vertical_px;
   auto nearest = [&](const Features& train, const Features& queries, bool train_is_map, int k) {
-    return kernel ? nearest_kernel(train, queries, train_is_map, limit, *kernel)
-                  : nearest_opencv(train, queries, train_is_map, limit, k, map.info.norm);
+    if (!kernel) return nearest_opencv(train, queries, train_is_map, limit, k, map.info.norm);
+    return binary ? nearest_kernel(train, queries, train_is_map, limit, *kernel)
+                  : nearest_l2(train, queries, train_is_map, limit, *kernel);
   };
   // query: the current view, train: the map, so every view feature votes at most once
   const std::vector<NearestTwo> forward = nearest(map, view, true, params.ratio < 1.0 ? 2 : 1);
