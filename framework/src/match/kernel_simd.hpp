@@ -58,13 +58,26 @@ void scan_squared_l2(const uint32_t* query, const Train& train, int begin, int e
   for (int b = begin / kLanes, last = (end - 1) / kLanes; b <= last && begin < end; ++b) {
     const int at = b * kLanes;
     const uint32_t* block = train.data.data() + static_cast<size_t>(at) * words;
+    auto difference = [&](int w) {
+      return Isa::fsub(Isa::fload(block + w * kLanes), Isa::fbroadcast(query[w]));
+    };
     // four sums, so that the additions do not wait on each other
-    F sums[4] = {Isa::fzero(), Isa::fzero(), Isa::fzero(), Isa::fzero()};
-    for (int w = 0; w < words; ++w) {
-      const F d = Isa::fsub(Isa::fload(block + w * kLanes), Isa::fbroadcast(query[w]));
-      sums[w % 4] = Isa::fmadd(d, d, sums[w % 4]);
+    F s0 = Isa::fzero(), s1 = Isa::fzero(), s2 = Isa::fzero(), s3 = Isa::fzero();
+    int w = 0;
+    for (; w + 4 <= words; w += 4) {
+      const F d0 = difference(w), d1 = difference(w + 1), d2 = difference(w + 2),
+              d3 = difference(w + 3);
+      s0 = Isa::fmadd(d0, d0, s0);
+      s1 = Isa::fmadd(d1, d1, s1);
+      s2 = Isa::fmadd(d2, d2, s2);
+      s3 = Isa::fmadd(d3, d3, s3);
     }
-    const F sum = Isa::fadd(Isa::fadd(sums[0], sums[1]), Isa::fadd(sums[2], sums[3]));
+    if (w < words) {  // words is even: two are left
+      const F d0 = difference(w), d1 = difference(w + 1);
+      s0 = Isa::fmadd(d0, d0, s0);
+      s1 = Isa::fmadd(d1, d1, s1);
+    }
+    const F sum = Isa::fadd(Isa::fadd(s0, s1), Isa::fadd(s2, s3));
     const int from = std::max(at, begin), to = std::min(at + kLanes, end);
     if (from == at && to == at + kLanes) {
       Isa::fstore(out + (at - begin), sum);

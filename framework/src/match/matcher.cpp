@@ -31,17 +31,31 @@ std::vector<float> ys_of(const Features& features) {
 // Both directions measure the displacement as the voting does: view y minus map y, in float.
 bool within(float view_y, float map_y, double limit) { return std::abs(view_y - map_y) <= limit; }
 
+// The train in the kernel's layout (sorted by y when a limit prunes it), the queries one after
+// another.
+struct Prepared {
+  std::vector<float> query_y;
+  matching::Train candidates;
+  matching::Train rows;
+};
+
+Prepared prepare(const Features& train, const Features& queries, double limit,
+                 const matching::Kernel& kernel) {
+  const int bytes = static_cast<int>(train.descriptors.cols * train.descriptors.elemSize());
+  const std::vector<float> train_y = ys_of(train);
+  Prepared p{ys_of(queries), {}, {}};
+  p.candidates =
+      matching::make_train(train.descriptors.data, train.descriptors.rows, bytes,
+                           train.descriptors.step, train_y.data(), !std::isinf(limit), kernel.lanes);
+  p.rows = matching::make_train(queries.descriptors.data, queries.descriptors.rows, bytes,
+                                queries.descriptors.step, p.query_y.data(), false, 1);
+  return p;
+}
+
 std::vector<NearestTwo> nearest_kernel(const Features& train, const Features& queries,
                                        bool train_is_map, double limit,
                                        const matching::Kernel& kernel) {
-  const int bytes = train.descriptors.cols;
-  const std::vector<float> train_y = ys_of(train), query_y = ys_of(queries);
-  const matching::Train candidates =
-      matching::make_train(train.descriptors.data, train.descriptors.rows, bytes,
-                           train.descriptors.step, train_y.data(), !std::isinf(limit), kernel.lanes);
-  const matching::Train rows =
-      matching::make_train(queries.descriptors.data, queries.descriptors.rows, bytes,
-                           queries.descriptors.step, query_y.data(), false, 1);
+  const auto [query_y, candidates, rows] = prepare(train, queries, limit, kernel);
   const uint32_t index_mask = (1u << candidates.index_bits) - 1;
   std::vector<NearestTwo> nearest(queries.descriptors.rows);
   for (int q = 0; q < queries.descriptors.rows; ++q) {
@@ -66,13 +80,7 @@ std::vector<NearestTwo> nearest_l2(const Features& train, const Features& querie
                                    bool train_is_map, double limit,
                                    const matching::Kernel& kernel) {
   const int dims = train.descriptors.cols;
-  const std::vector<float> train_y = ys_of(train), query_y = ys_of(queries);
-  const matching::Train candidates =
-      matching::make_train(train.descriptors.data, train.descriptors.rows, dims * 4,
-                           train.descriptors.step, train_y.data(), !std::isinf(limit), kernel.lanes);
-  const matching::Train rows =
-      matching::make_train(queries.descriptors.data, queries.descriptors.rows, dims * 4,
-                           queries.descriptors.step, query_y.data(), false, 1);
+  const auto [query_y, candidates, rows] = prepare(train, queries, limit, kernel);
   // A sum of n non-negative rounded squares is within a relative (n + 2) 2^-24 of the exact one,
   // whatever the order; the margin covers both sums twice over, and the rounding of the root.
   const float slack = 8.f * (dims + 4) * 0x1p-24f + 0x1p-20f;
