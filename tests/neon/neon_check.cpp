@@ -100,30 +100,38 @@ int main() {
               }
             }
         }
-    // float distances: any order of summation, within the bound the matcher relies on
+    // float distances, in any order of summation, within the bound the matcher relies on of the
+    // sum in double
     for (int dims : {64, 128, 7}) {
       const int count = 77;
       std::vector<float> values(static_cast<size_t>(count + 1) * dims);
       for (auto& v : values) v = static_cast<float>(next_random() % 2000001) / 1e6f - 1.f;
       std::vector<float> ys(count + 1, 0.f);
       const auto* bytes = reinterpret_cast<const uint8_t*>(values.data());
-      const Train reference = make_train(bytes, count, dims * 4, dims * 4, ys.data(), false, 1);
       const Train laned = make_train(bytes, count, dims * 4, dims * 4, ys.data(), false, kernel.lanes);
       const Train query = make_train(bytes + static_cast<size_t>(count) * dims * 4, 1, dims * 4,
                                      dims * 4, ys.data(), false, 1);
       for (auto [begin, end] : {std::pair{0, count}, {3, 41}, {17, 18}}) {
         std::vector<float> expected(end - begin), got(end - begin);
-        scalar->squared_l2(query.data.data(), reference, begin, end, expected.data());
+        for (int p = begin; p < end; ++p) {
+          double sum = 0;
+          for (int d = 0; d < dims; ++d) {
+            const double t = values[static_cast<size_t>(p) * dims + d] -
+                             values[static_cast<size_t>(count) * dims + d];
+            sum += t * t;
+          }
+          expected[p - begin] = static_cast<float>(sum);
+        }
         kernel.squared_l2(query.data.data(), laned, begin, end, got.data());
         for (int i = 0; i < end - begin; ++i)
           if (std::abs(got[i] - expected[i]) > 8.f * (dims + 4) * 0x1p-24f * expected[i]) {
-            std::printf("FAIL %s: %d floats, position %d: %.9g, scalar %.9g\n", kernel.name, dims,
+            std::printf("FAIL %s: %d floats, position %d: %.9g, exact %.9g\n", kernel.name, dims,
                         begin + i, got[i], expected[i]);
             return 1;
           }
       }
     }
-    std::printf("%s equals scalar (Hamming), agrees within the bound (L2)\n", kernel.name);
+    std::printf("%s equals scalar (Hamming), is within the bound (L2)\n", kernel.name);
   }
   if (kernels_checked == 0) {
     std::printf("FAIL: no vector kernel runs here\n");

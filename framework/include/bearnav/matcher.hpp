@@ -11,8 +11,9 @@ namespace bearnav {
 // The paths this CPU runs, fastest first: "avx512" (AVX-512 with VPOPCNTDQ), "avx2" (with FMA),
 // "scalar" (popcnt) on x86-64, "neon", "scalar" on aarch64; last "opencv" (cv::BFMatcher), which
 // runs everywhere. Binary (Hamming) descriptors are matched by the path's kernel; float (L2) ones
-// too, except that the few candidates that can be nearest are measured again with OpenCV's own
-// distance function. Descriptors over 512 bytes go to cv::BFMatcher on every path.
+// by the vector paths' kernels, except that the few candidates that can be nearest are measured
+// again with OpenCV's own distance function (on "scalar" they go to cv::BFMatcher, whose SSE2 code
+// is faster). Descriptors over 512 bytes go to cv::BFMatcher on every path.
 BEARNAV_API std::vector<std::string> match_paths();
 
 // The path match_features uses: the environment variable BEARNAV_MATCH_PATH when set (one of

@@ -101,7 +101,7 @@ const std::vector<Kernel>& compiled_kernels() {
 #if defined(__aarch64__)
       {"neon", 4, &nearest_two_neon, &squared_l2_neon},
 #endif
-      {"scalar", 1, &nearest_two_scalar, &squared_l2_scalar},
+      {"scalar", 1, &nearest_two_scalar, nullptr},
   };
   return kernels;
 }

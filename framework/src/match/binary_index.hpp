@@ -40,7 +40,7 @@ struct Kernel {
   const char* name;
   int lanes;
   NearestTwoFn nearest_two;
-  SquaredL2Fn squared_l2;
+  SquaredL2Fn squared_l2;  // null: float descriptors go to cv::BFMatcher, which is faster
 };
 
 inline constexpr uint32_t kNoKey = 0xFFFFFFFFu;
@@ -78,7 +78,6 @@ void nearest_two_scalar(const uint32_t*, const Train&, int, int, uint32_t[2]);
 void nearest_two_avx2(const uint32_t*, const Train&, int, int, uint32_t[2]);
 void nearest_two_avx512(const uint32_t*, const Train&, int, int, uint32_t[2]);
 void nearest_two_neon(const uint32_t*, const Train&, int, int, uint32_t[2]);
-void squared_l2_scalar(const uint32_t*, const Train&, int, int, float*);
 void squared_l2_avx2(const uint32_t*, const Train&, int, int, float*);
 void squared_l2_avx512(const uint32_t*, const Train&, int, int, float*);
 void squared_l2_neon(const uint32_t*, const Train&, int, int, float*);

@@ -47,16 +47,4 @@ void nearest_two_scalar(const uint32_t* query, const Train& train, int begin, in
   }
 }
 
-void squared_l2_scalar(const uint32_t* query, const Train& train, int begin, int end, float* out) {
-  float q[kMaxBytes / 4];
-  std::memcpy(q, query, train.words * 4);
-  for (int p = begin; p < end; ++p) {
-    float row[kMaxBytes / 4];
-    std::memcpy(row, train.data.data() + static_cast<size_t>(p) * train.words, train.words * 4);
-    float sum = 0.f;
-    for (int w = 0; w < train.words; ++w) sum += (row[w] - q[w]) * (row[w] - q[w]);
-    out[p - begin] = sum;
-  }
-}
-
 }  // namespace bearnav::matching

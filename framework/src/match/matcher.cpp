@@ -93,7 +93,8 @@ std::vector<NearestTwo> nearest_l2(const Features& train, const Features& querie
                       end, fast.data());
     float first = INFINITY, second = INFINITY;
     for (int i = 0; i < end - begin; ++i) {
-      second = std::min(second, std::max(first, fast[i]));
+      if (!(fast[i] < second)) continue;  // nearly always, once the first few are seen
+      second = fast[i] < first ? first : fast[i];
       first = std::min(first, fast[i]);
     }
     const float threshold = second * (1.f + slack) / (1.f - slack) + 1e-30f;
@@ -198,7 +199,7 @@ std::vector<Match> match_features_on(const std::string& path, const Features& ma
   const bool binary = map.info.norm == cv::NORM_HAMMING && map.descriptors.type() == CV_8U &&
                       matching::keys_fit(largest, cols);
   const bool real = map.info.norm == cv::NORM_L2 && map.descriptors.type() == CV_32F &&
-                    cols * 4 <= matching::kMaxBytes;
+                    cols * 4 <= matching::kMaxBytes && kernel && kernel->squared_l2;
   if (!binary && !real) kernel = nullptr;
   const double limit = params.max_vertical_px;
   auto nearest = [&](const Features& train, const Features& queries, bool train_is_map, int k) {
