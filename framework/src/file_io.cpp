@@ -37,16 +37,6 @@ std::string kind_of(mode_t mode) {
               ", not a regular file");
 }
 
-void write_all(int fd, const fs::path& file, const std::string& bytes) {
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) fail_errno(file, "write failed");
-    done += static_cast<std::size_t>(n);
-  }
-}
-
 void sync_file(const fs::path& file) {
   const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) fail_errno(file, "cannot open to sync");
@@ -166,6 +156,16 @@ void write_file_atomically(const fs::path& file, const std::string& bytes, bool 
         if (::close(fd) != 0) fail_errno(file, "write failed");
       },
       sync);
+}
+
+void write_all(int fd, const fs::path& file, const std::string& bytes) {
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) fail_errno(file, "write failed");
+    done += static_cast<std::size_t>(n);
+  }
 }
 
 void sync_directory(const fs::path& directory) {

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "bearnav/synthetic.hpp"
+#include "cli_outcome.hpp"
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
@@ -15,25 +16,9 @@ namespace fs = std::filesystem;
 namespace bearnav {
 namespace {
 
-struct Outcome {
-  int status;
-  std::string output;
-};
-
-// A command that hangs (on a FIFO) is cut off after 20 s and fails its test instead of the suite.
-Outcome bearnav(const std::string& arguments) {
-  Outcome outcome;
-  outcome.status = test::run_command(
-      "timeout 20 " + (test::bin_dir() / "bearnav").string() + " " + arguments, &outcome.output);
-  return outcome;
-}
-
-void expect_one_line_error(const Outcome& outcome, const std::string& expected_part) {
-  EXPECT_NE(outcome.status, 0) << outcome.output;
-  EXPECT_NE(outcome.status, 124) << "timed out: " << outcome.output;
-  EXPECT_EQ(std::count(outcome.output.begin(), outcome.output.end(), '\n'), 1) << outcome.output;
-  EXPECT_NE(outcome.output.find(expected_part), std::string::npos) << outcome.output;
-}
+using test::bearnav;
+using test::expect_one_line_error;
+using test::Outcome;
 
 std::string read_text(const fs::path& file) {
   std::ifstream in(file);

@@ -2,29 +2,15 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "bearnav/synthetic.hpp"
+#include "cli_outcome.hpp"
 #include "test_support.hpp"
 
 namespace bearnav {
 namespace {
 
-struct Outcome {
-  int status;
-  std::string output;
-};
-
-Outcome bearnav(const std::string& arguments) {
-  Outcome outcome;
-  outcome.status = test::run_command((test::bin_dir() / "bearnav").string() + " " + arguments,
-                                     &outcome.output);
-  return outcome;
-}
-
-// A user error: non-zero exit and exactly one line that says what is wrong and where.
-void expect_one_line_error(const Outcome& outcome, const std::string& expected_part) {
-  EXPECT_NE(outcome.status, 0) << outcome.output;
-  EXPECT_EQ(std::count(outcome.output.begin(), outcome.output.end(), '\n'), 1) << outcome.output;
-  EXPECT_NE(outcome.output.find(expected_part), std::string::npos) << outcome.output;
-}
+using test::bearnav;
+using test::expect_one_line_error;
+using test::Outcome;
 
 class CliTest : public ::testing::Test {
  protected:

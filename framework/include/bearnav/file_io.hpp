@@ -41,6 +41,9 @@ BEARNAV_API void write_file_atomically(
 BEARNAV_API void write_file_atomically(const std::filesystem::path& file, const std::string& bytes,
                                        bool sync = false);
 
+// Writes all of `bytes` to `fd`, retrying short writes; Error naming `file` on failure.
+BEARNAV_API void write_all(int fd, const std::filesystem::path& file, const std::string& bytes);
+
 // fsync of a folder, so that files created or renamed in it survive a power cut.
 BEARNAV_API void sync_directory(const std::filesystem::path& directory);
 

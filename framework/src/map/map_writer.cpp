@@ -95,13 +95,7 @@ class AppendFile {
   AppendFile& operator=(const AppendFile&) = delete;
 
   void append(const std::string& bytes) {
-    std::size_t done = 0;
-    while (done < bytes.size()) {
-      const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
-      if (n < 0 && errno == EINTR) continue;
-      if (n < 0) fail_io(path_, "write failed");
-      done += static_cast<std::size_t>(n);
-    }
+    write_all(fd_, path_, bytes);
     bytes_ += bytes.size();
   }
   void sync() {
