@@ -73,9 +73,12 @@ void expect_same(const LocalMap& a, const LocalMap& b) {
   const cv::Mat& e = b.features.descriptors;
   ASSERT_EQ(d.type(), e.type());
   ASSERT_EQ(d.size(), e.size());
-  EXPECT_EQ(std::memcmp(d.data, e.data, d.total() * d.elemSize()), 0) << "descriptors changed";
+  // memcmp wants valid pointers even for no bytes, and an empty matrix has none.
+  if (!d.empty())
+    EXPECT_EQ(std::memcmp(d.data, e.data, d.total() * d.elemSize()), 0) << "descriptors changed";
   ASSERT_EQ(a.thumbnail.size(), b.thumbnail.size());
-  EXPECT_EQ(std::memcmp(a.thumbnail.data, b.thumbnail.data, a.thumbnail.total()), 0);
+  if (!a.thumbnail.empty())
+    EXPECT_EQ(std::memcmp(a.thumbnail.data, b.thumbnail.data, a.thumbnail.total()), 0);
 }
 
 // Writes a finished map of `maps` local maps and returns them.
