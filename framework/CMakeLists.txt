@@ -16,12 +16,14 @@ target_include_directories(bearnav SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 set_target_properties(bearnav PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
+add_subdirectory(view)
+
 file(GLOB BEARNAV_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(bearnav_cli ${BEARNAV_CLI_SOURCES})
 set_target_properties(bearnav_cli PROPERTIES OUTPUT_NAME bearnav)
 target_compile_options(bearnav_cli PRIVATE -Wall -Wextra)
 target_compile_definitions(bearnav_cli PRIVATE BEARNAV_CLI_VERSION="${PROJECT_VERSION}")
-target_link_libraries(bearnav_cli PRIVATE bearnav)
+target_link_libraries(bearnav_cli PRIVATE bearnav bearnav_view)
 
 # The SDK: headers, library, CLI, the plugin helper and a CMake package.
 install(TARGETS bearnav bearnav_cli EXPORT bearnavTargets

@@ -5,6 +5,7 @@
 #include "bearnav/engine.hpp"
 #include "bearnav/image_io.hpp"
 #include "command.hpp"
+#include "view_session.hpp"
 
 namespace bearnav::cli {
 namespace {
@@ -28,17 +29,20 @@ void remove_previous_demo_map(const fs::path& map_dir) {
 }
 
 int demo_command(int argc, char** argv) {
-  Args args("bearnav demo [--out DIR] [--loops N]",
+  Args args("bearnav demo [--out DIR] [--loops N] [--view [HOST:]PORT]",
             "Teaches the simulated robot the paper's 10 m oval, displaces it 1 m from the start "
             "and repeats the path, printing the ground-truth position error after every loop and "
             "plotting the taught and repeated paths. Needs no files.");
   args.option("out", "DIR", "folder for the map, the plot and the CSV files", "bearnav-demo")
       .option("loops", "N", "traversals of the path", "5");
+  ViewSession::add_options(args);
   if (!args.parse(argc, argv)) return 0;
   const int loops = args.get_int("loops");
   if (loops < 1) throw Error("--loops: expected an integer >= 1, got " + args.get("loops"));
   const fs::path out = args.get("out");
   const fs::path map_dir = out / "map";
+  const std::atomic<bool>* stop = stop_on_interrupt();
+  ViewSession view(args, stop);
   fs::create_directories(out);
   remove_previous_demo_map(map_dir);
 
@@ -55,15 +59,29 @@ int demo_command(int argc, char** argv) {
   std::cout << "bearnav demo: teach the 10 m oval, then repeat it " << loops
             << " times starting 1 m off the path start (sim robot, frontend "
             << make_pipeline(teach_config, registry)->name() << ")\n";
-  const TeachResult taught = teach_from_config(teach_config, registry, map_dir);
+  RunHooks hooks;
+  hooks.stop = stop;
+  if (view.active()) hooks.on_step = [&view](const StepSnapshot& snapshot) { view.on_step(snapshot); };
+  view.begin_run("demo: teach", nullptr);
+  TeachResult taught;
+  try {
+    taught = teach_from_config(teach_config, registry, map_dir, hooks);
+  } catch (const std::exception& e) {
+    view.fail(std::string("stopped: ") + e.what());
+    throw;
+  }
   const Map map = Map::load(map_dir);
   std::cout << std::fixed << std::setprecision(2) << "taught " << taught.path_length << " m: "
             << taught.local_maps << " local maps\n";
 
-  RunHooks hooks;
-  hooks.stop = stop_on_interrupt();
-  const ClosedLoopRecord record =
-      repeat_and_evaluate(repeat_config, registry, map, repeat_settings(repeat_config), hooks);
+  view.begin_run("demo: repeat", &map);
+  ClosedLoopRecord record;
+  try {
+    record = repeat_and_evaluate(repeat_config, registry, map, repeat_settings(repeat_config), hooks);
+  } catch (const std::exception& e) {
+    view.fail(std::string("stopped: ") + e.what());
+    throw;
+  }
   std::cout << std::setprecision(3);
   for (std::size_t loop = 0; loop < record.loop_errors.size(); ++loop)
     std::cout << (loop == 0 ? "start    " : "loop " + std::to_string(loop) + (loop < 10 ? "   " : "  "))
@@ -83,7 +101,8 @@ int demo_command(int argc, char** argv) {
   std::cout << std::setprecision(1) << "plot:      " << plot.string() << "\n"
             << "csv:       " << errors.string() << ", " << telemetry_file.string() << "\n"
             << "map:       " << map_dir.string() << "\n"
-            << "finished in " << seconds << " s\n";
+            << "finished in " << seconds << " s\n" << std::flush;
+  view.finish(record.result.interrupted ? "interrupted" : "finished");
   return record.result.interrupted ? 130 : 0;
 }
 

@@ -4,20 +4,24 @@
 
 #include "bearnav/engine.hpp"
 #include "command.hpp"
+#include "view_session.hpp"
 
 namespace bearnav::cli {
 namespace {
 
 int repeat_command(int argc, char** argv) {
   Args args("bearnav repeat --config FILE --map DIR [--traversals N] [--mode MODE] "
-            "[--telemetry FILE]",
+            "[--telemetry FILE] [--record DIR] [--view [HOST:]PORT]",
             "Repeats a taught path from where the robot stands: replays the path profile and "
             "corrects the heading from the shift between the local map and the current view.");
   args.option("config", "FILE", "JSON config naming the robot, frontend and repeat settings")
       .option("map", "DIR", "map folder written by 'bearnav teach'")
       .option("traversals", "N", "loops of the path (default: /repeat/traversals)")
       .option("mode", "MODE", "profile+vision, profile or vision (default: /repeat/mode)")
-      .option("telemetry", "FILE", "per-step record, CSV for .csv, JSON lines otherwise");
+      .option("telemetry", "FILE", "per-step record, CSV for .csv, JSON lines otherwise")
+      .option("record", "DIR",
+              "save per-step snapshots (image, matches, histogram, telemetry) for 'bearnav view DIR'");
+  ViewSession::add_options(args);
   if (!args.parse(argc, argv)) return 0;
   const Config config = Config::load(args.get("config"));
   RepeatSettings settings = repeat_settings(config);
@@ -36,11 +40,21 @@ int repeat_command(int argc, char** argv) {
   RunHooks hooks;
   hooks.stop = stop_on_interrupt();
   hooks.on_status = [](const std::string& line) { std::cerr << line << std::endl; };
+  ViewSession view(args, hooks.stop);
+  if (args.has("record")) view.record_to(args.get("record"));
+  view.begin_run("repeat " + args.get("map"), &map);
   hooks.on_step = [&](const StepSnapshot& snapshot) {
     if (telemetry) telemetry->write(*snapshot.record);
     steps.push_back(*snapshot.record);
+    view.on_step(snapshot);
   };
-  const RepeatResult result = repeat_from_config(config, registry, map, settings, hooks);
+  RepeatResult result;
+  try {
+    result = repeat_from_config(config, registry, map, settings, hooks);
+  } catch (const std::exception& e) {
+    view.fail(std::string("stopped: ") + e.what());
+    throw;
+  }
 
   std::cout << std::fixed << std::setprecision(3) << "repeated " << result.loops.size() << " of "
             << settings.traversals << " traversals of " << map.length() << " m ("
@@ -61,6 +75,8 @@ int repeat_command(int argc, char** argv) {
   if (result.stalled)
     std::cout << "repeat stopped: no progress along the path for /repeat/stall_timeout s\n";
   if (telemetry) std::cout << "telemetry: " << args.get("telemetry") << "\n";
+  if (args.has("record")) std::cout << "recording: " << args.get("record") << "\n";
+  view.finish(result.interrupted ? "interrupted" : result.stalled ? "stalled" : "finished");
   return result.stalled ? 1 : 0;
 }
 

@@ -196,6 +196,10 @@ BEARNAV_API std::vector<std::pair<double, PositionError>> first_loop_errors(
 BEARNAV_API cv::Mat plot_closed_loop(const Map& map, const ClosedLoopRecord& record,
                                      const std::string& title);
 
+// One record as a telemetry JSON line holds it, "schema" field included; ages before the first
+// message are null (JSON has no infinity).
+BEARNAV_API nlohmann::json telemetry_json(const TelemetryRecord& record);
+
 // Writes telemetry records as CSV (".csv") or JSON lines (any other extension, e.g. ".jsonl").
 class BEARNAV_API TelemetryWriter {
  public:

@@ -31,6 +31,21 @@ nlohmann::json pose_json(const Pose2D& pose) {
 
 }  // namespace
 
+nlohmann::json telemetry_json(const TelemetryRecord& r) {
+  nlohmann::json line = {
+      {"schema", kTelemetrySchema},
+      {"time", r.time},           {"traversal", r.traversal},   {"distance", r.distance},
+      {"map_index", r.map_index}, {"features", r.features},     {"matches", r.matches},
+      {"votes", r.votes},         {"conclusive", r.conclusive}, {"shift_px", r.shift_px},
+      {"bearing_rad", r.bearing_rad}, {"correction", r.correction},
+      {"command", {{"linear", r.command.linear}, {"angular", r.command.angular}}},
+      {"odometry", pose_json(r.odometry)},
+      {"odometry_age", age_json(r.odometry_age)}, {"camera_age", age_json(r.camera_age)},
+      {"camera_fresh", r.camera_fresh}, {"overruns", r.overruns}, {"step_ms", r.step_ms}};
+  if (r.ground_truth) line["ground_truth"] = pose_json(*r.ground_truth);
+  return line;
+}
+
 TelemetryWriter::TelemetryWriter(const std::filesystem::path& file)
     : impl_(std::make_unique<Impl>()) {
   impl_->file = file;
@@ -58,18 +73,7 @@ void TelemetryWriter::write(const TelemetryRecord& r) {
     out << ',' << r.odometry_age << ',' << r.camera_age << ',' << (r.camera_fresh ? 1 : 0) << ','
         << r.overruns << ',' << r.step_ms << '\n';
   } else {
-    nlohmann::json line = {
-        {"schema", kTelemetrySchema},
-        {"time", r.time},           {"traversal", r.traversal},   {"distance", r.distance},
-        {"map_index", r.map_index}, {"features", r.features},     {"matches", r.matches},
-        {"votes", r.votes},         {"conclusive", r.conclusive}, {"shift_px", r.shift_px},
-        {"bearing_rad", r.bearing_rad}, {"correction", r.correction},
-        {"command", {{"linear", r.command.linear}, {"angular", r.command.angular}}},
-        {"odometry", pose_json(r.odometry)},
-        {"odometry_age", age_json(r.odometry_age)}, {"camera_age", age_json(r.camera_age)},
-        {"camera_fresh", r.camera_fresh}, {"overruns", r.overruns}, {"step_ms", r.step_ms}};
-    if (r.ground_truth) line["ground_truth"] = pose_json(*r.ground_truth);
-    out << line.dump() << '\n';
+    out << telemetry_json(r).dump() << '\n';
   }
   if (!out) throw Error(impl_->file.string() + ": writing telemetry failed (disk full?)");
 }

@@ -1,0 +1,10 @@
+# Writes OUTPUT: the page's files in WEB_DIR as C++ raw string constants.
+set(content "// Generated from framework/view/web by embed_web.cmake; edit those files instead.\nnamespace bearnav::view {\n")
+foreach(pair "index.html;kIndexHtml" "view.js;kViewJs" "view.css;kViewCss")
+  list(GET pair 0 file)
+  list(GET pair 1 symbol)
+  file(READ ${WEB_DIR}/${file} text)
+  string(APPEND content "extern const char* const ${symbol};\nconst char* const ${symbol} = R\"bearnav_web(${text})bearnav_web\";\n")
+endforeach()
+string(APPEND content "}  // namespace bearnav::view\n")
+file(WRITE ${OUTPUT} "${content}")
