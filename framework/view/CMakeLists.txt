@@ -1,6 +1,6 @@
 # The web view of teach and repeat, used by the CLI; the robot library does not depend on it.
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 
 # The page's files become string constants, so the CLI serves them without an install tree.
 set(BEARNAV_VIEW_WEB_SOURCE ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp)

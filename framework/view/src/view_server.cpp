@@ -59,6 +59,12 @@ struct ViewServer::Impl {
 ViewServer::ViewServer(const ViewModel& model, const Endpoint& where) : impl_(std::make_unique<Impl>()) {
   httplib::Server& server = impl_->server;
   impl_->where = where;
+  // SO_REUSEADDR only: httplib's default also sets SO_REUSEPORT, which would let a second view
+  // share a port already in use instead of failing.
+  server.set_socket_options([](socket_t sock) {
+    int yes = 1;
+    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+  });
   // Short keep-alive so that tabs left open do not hold all the worker threads.
   server.set_keep_alive_timeout(2);
   server.set_read_timeout(5);
