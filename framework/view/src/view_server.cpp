@@ -2,6 +2,8 @@
 
 #include <httplib.h>
 
+#include <atomic>
+#include <chrono>
 #include <iostream>
 #include <thread>
 
@@ -54,6 +56,7 @@ struct ViewServer::Impl {
   httplib::Server server;
   std::thread thread;
   Endpoint where;
+  std::atomic<bool> listen_returned{false};
 };
 
 ViewServer::ViewServer(const ViewModel& model, const Endpoint& where) : impl_(std::make_unique<Impl>()) {
@@ -120,7 +123,13 @@ ViewServer::ViewServer(const ViewModel& model, const Endpoint& where) : impl_(st
     throw Error("--view " + address +
                 ": cannot listen there (port in use, or not an address of this machine)");
   }
-  impl_->thread = std::thread([this] { impl_->server.listen_after_bind(); });
+  impl_->thread = std::thread([this] {
+    impl_->server.listen_after_bind();
+    impl_->listen_returned = true;
+  });
+  // stop() is a no-op before the accept loop runs, so the destructor could otherwise hang on a
+  // server it stopped too early; returning only once it serves also makes url() true at once.
+  while (!server.is_running() && !impl_->listen_returned) std::this_thread::sleep_for(std::chrono::milliseconds(1));
 }
 
 ViewServer::~ViewServer() {
