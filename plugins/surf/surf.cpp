@@ -2,34 +2,40 @@
 
 #include <algorithm>
 #include <array>
+#include <cfloat>
 #include <cmath>
-#include <memory>
-#include <thread>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
 
 namespace bearnav::surf {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
-// Runs work(begin, end, worker) over `threads` contiguous chunks of [0, count), the first chunk on
-// the calling thread. Contiguous chunks concatenated in order give the single-thread result.
+// Runs work(begin, end, chunk) over `chunks` contiguous parts of [0, count) on OpenCV's thread
+// pool (the calling thread alone for one chunk). Chunk k's results concatenated in order of k give
+// the single-thread result, whichever thread ran it.
 template <class Work>
-void parallel_for(int threads, int count, Work&& work) {
-  threads = std::clamp(threads, 1, std::max(count, 1));
-  auto bound = [&](int k) { return static_cast<int>(static_cast<long long>(count) * k / threads); };
-  std::vector<std::thread> helpers;
-  for (int k = 1; k < threads; ++k)
-    helpers.emplace_back([&work, &bound, k] { work(bound(k), bound(k + 1), k); });
-  work(0, bound(1), 0);
-  for (auto& helper : helpers) helper.join();
+void run_chunks(int chunks, int count, Work&& work) {
+  chunks = std::clamp(chunks, 1, std::max(count, 1));
+  auto bound = [&](int k) { return static_cast<int>(static_cast<long long>(count) * k / chunks); };
+  if (chunks == 1) {
+    work(0, count, 0);
+    return;
+  }
+  cv::parallel_for_(
+      cv::Range(0, chunks),
+      [&](const cv::Range& range) {
+        for (int k = range.start; k < range.end; ++k) work(bound(k), bound(k + 1), k);
+      },
+      chunks);
 }
 
-// A box as the offsets of its four integral-image corners from the entry of the filter centre.
+// A box as the offsets of its four integral-image corners from the entry at the filter's
+// top-left corner.
 struct Box {
   std::ptrdiff_t top_left, top_right, bottom_left, bottom_right;
 };
 
-// Pixels [y0, y1) x [x0, x1) relative to the centre pixel.
+// Pixels [y0, y1) x [x0, x1) from the filter's top-left pixel.
 Box make_box(std::ptrdiff_t stride, int y0, int x0, int y1, int x1) {
   return {y0 * stride + x0, y0 * stride + x1, y1 * stride + x0, y1 * stride + x1};
 }
@@ -39,36 +45,33 @@ inline std::int32_t box_sum(const std::uint32_t* at, const Box& box) {
                                    at[box.top_left]);
 }
 
-// The paper's box approximations of the second-order Gaussian derivatives for one filter side.
-// A side 3 * lobe covers [-size/2, size - size/2) around the centre pixel: centred on the pixel
-// for odd sides (first octave), half a pixel up-left of it for even ones (all later octaves,
-// whose sides are doubled), so every filter of one octave shares one centre.
+// The box approximations of the second-order Gaussian derivatives, as OpenCV builds them: the
+// paper's 9x9 templates with every box corner scaled to the filter side and rounded, and every
+// box weighted by the inverse of its own area.
 struct HessianFilter {
   Box xx_outer, xx_middle, yy_outer, yy_middle;
-  Box xy_top_left, xy_bottom_right, xy_top_right, xy_bottom_left;
-  float inverse_area;
+  Box xy_top_left, xy_top_right, xy_bottom_left, xy_bottom_right;
+  float xx_weight, xy_weight;
 };
 
 HessianFilter make_filter(int size, std::ptrdiff_t stride) {
-  const int lobe = size / 3;
-  const int half = size / 2;
-  const bool odd = size % 2 != 0;
-  // The lobes of Dxx/Dyy are 2 * lobe - 1 wide (5 for the 9x9 filter); one more for even sides
-  // keeps them symmetric about the half-pixel centre.
-  const int width = odd ? 2 * lobe - 1 : 2 * lobe;
-  const int across = (size - width) / 2 - half;
-  // Dxy quadrants are separated by the centre row and column for odd sides, touch for even ones.
-  const int gap = odd ? 1 : 0;
+  // Template coordinate k (0..9 on the 9x9 grid) scaled to `size` and rounded; k * size / 9 is
+  // never half-way between integers, so integer rounding is exact.
+  auto at = [size](int k) { return (2 * k * size + 9) / 18; };
+  const int third = size / 3;  // sides are multiples of 3, so 3 and 6 scale exactly
   HessianFilter f{};
-  f.xx_outer = make_box(stride, across, -half, across + width, size - half);
-  f.xx_middle = make_box(stride, across, lobe - half, across + width, 2 * lobe - half);
-  f.yy_outer = make_box(stride, -half, across, size - half, across + width);
-  f.yy_middle = make_box(stride, lobe - half, across, 2 * lobe - half, across + width);
-  f.xy_top_left = make_box(stride, -lobe, -lobe, 0, 0);
-  f.xy_bottom_right = make_box(stride, gap, gap, gap + lobe, gap + lobe);
-  f.xy_top_right = make_box(stride, -lobe, gap, 0, gap + lobe);
-  f.xy_bottom_left = make_box(stride, gap, -lobe, gap + lobe, 0);
-  f.inverse_area = 1.0f / static_cast<float>(size * size);
+  // Dxx: lobes [0, 3), [3, 6), [6, 9) across x weighted 1, -2, 1, rows [2, 7): the whole
+  // [0, 9) minus three times the middle.
+  f.xx_outer = make_box(stride, at(2), 0, at(7), size);
+  f.xx_middle = make_box(stride, at(2), third, at(7), 2 * third);
+  f.yy_outer = make_box(stride, 0, at(2), size, at(7));
+  f.yy_middle = make_box(stride, third, at(2), 2 * third, at(7));
+  f.xy_top_left = make_box(stride, at(1), at(1), at(4), at(4));
+  f.xy_top_right = make_box(stride, at(1), at(5), at(4), at(8));
+  f.xy_bottom_left = make_box(stride, at(5), at(1), at(8), at(4));
+  f.xy_bottom_right = make_box(stride, at(5), at(5), at(8), at(8));
+  f.xx_weight = 1.0f / static_cast<float>(third * (at(7) - at(2)));
+  f.xy_weight = 1.0f / static_cast<float>((at(4) - at(1)) * (at(4) - at(1)));
   return f;
 }
 
@@ -81,8 +84,8 @@ inline HessianParts hessian_parts(const std::uint32_t* at, const HessianFilter& 
   const std::int32_t dyy = box_sum(at, f.yy_outer) - 3 * box_sum(at, f.yy_middle);
   const std::int32_t dxy = box_sum(at, f.xy_top_left) + box_sum(at, f.xy_bottom_right) -
                            box_sum(at, f.xy_top_right) - box_sum(at, f.xy_bottom_left);
-  return {static_cast<float>(dxx) * f.inverse_area, static_cast<float>(dyy) * f.inverse_area,
-          static_cast<float>(dxy) * f.inverse_area};
+  return {static_cast<float>(dxx) * f.xx_weight, static_cast<float>(dyy) * f.xx_weight,
+          static_cast<float>(dxy) * f.xy_weight};
 }
 
 // 0.9 is the paper's relative weight of Dxy that balances the box approximation against the
@@ -91,40 +94,27 @@ inline float hessian_determinant(const HessianParts& p) {
   return p.dxx * p.dyy - 0.81f * p.dxy * p.dxy;
 }
 
-// Grid points of one octave where its largest filter fits in the image. Grid point (r, c) is
-// pixel ((first_row + r) * step, (first_col + c) * step).
-struct OctaveGrid {
-  int octave = 0;
-  int step = 1;
-  int first_row = 0;
-  int first_col = 0;
-  int rows = 0;
-  int cols = 0;
-  float centre_offset = 0.0f;
+// One layer of an octave. OpenCV's grid: octave o samples every step = 2^o pixels; grid point
+// (i, j) is the filter whose top-left pixel is (step * (i - margin), step * (j - margin)) with
+// margin = (size / 2) / step, so that its centre, step * i + (step - 1) / 2, is the same for
+// every layer of the octave.
+struct Layer {
+  int size = 0;
+  int margin = 0;
+  HessianFilter filter;
 };
 
-// Range of grid indices i with i * step - half >= 0 and i * step - half + size <= extent.
-bool fit_axis(int extent, int size, int step, int& first, int& count) {
-  const int half = size / 2;
-  if (extent < size) return false;
-  first = (half + step - 1) / step;
-  const int last = (extent - size + half) / step;
-  count = last - first + 1;
-  return count >= 3;  // the 3x3x3 neighbourhood needs a border cell on each side
-}
+// Rows or columns [first, end) of a layer that the 3x3x3 search of its own and its neighbours'
+// layers reads: the search in layer k keeps (size of layer k+1 / 2) / step + 1 grid points from
+// each edge, and layer l serves the searches in l - 1, l and l + 1.
+struct Span {
+  int first, end;
+};
 
-bool make_grid(const IntegralImage& integral, int octave, int layers, OctaveGrid& grid) {
-  grid.octave = octave;
-  grid.step = 1 << octave;
-  const int largest = filter_size(octave, layers + 1);
-  grid.centre_offset = filter_size(octave, 0) % 2 != 0 ? 0.0f : -0.5f;
-  return fit_axis(integral.height(), largest, grid.step, grid.first_row, grid.rows) &&
-         fit_axis(integral.width(), largest, grid.step, grid.first_col, grid.cols);
-}
-
-const std::uint32_t* grid_entry(const IntegralImage& integral, const OctaveGrid& grid, int r,
-                                int c) {
-  return integral.row((grid.first_row + r) * grid.step) + (grid.first_col + c) * grid.step;
+Span needed_span(int extent, const std::vector<Layer>& layers, int step, int l) {
+  const int searched = std::max(1, l - 1);
+  const int keep = (layers[searched + 1].size / 2) / step;
+  return {keep, extent / step - keep};
 }
 
 // The box-filter loop is most of SURF's time; on x86 it is also compiled for AVX2 (twice the lanes
@@ -132,23 +122,16 @@ const std::uint32_t* grid_entry(const IntegralImage& integral, const OctaveGrid&
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 __attribute__((target_clones("avx2", "default")))
 #endif
-void compute_response_rows(const IntegralImage& integral, const OctaveGrid& grid,
-                           const HessianFilter& shared_filter, int row_begin, int row_end,
-                           float* response) {
+void compute_response_row(const std::uint32_t* first, int step, int count,
+                          const HessianFilter& shared_filter, float* out) {
   // A local copy cannot alias the output, so the compiler keeps the offsets in registers and
   // vectorises the unit-step loop.
   const HessianFilter filter = shared_filter;
-  const int cols = grid.cols;
-  const int step = grid.step;
-  for (int r = row_begin; r < row_end; ++r) {
-    const std::uint32_t* at = grid_entry(integral, grid, r, 0);
-    float* out = response + static_cast<std::ptrdiff_t>(r) * cols;
-    if (step == 1) {
-      for (int c = 0; c < cols; ++c) out[c] = hessian_determinant(hessian_parts(at + c, filter));
-    } else {
-      for (int c = 0; c < cols; ++c)
-        out[c] = hessian_determinant(hessian_parts(at + c * step, filter));
-    }
+  if (step == 1) {
+    for (int c = 0; c < count; ++c) out[c] = hessian_determinant(hessian_parts(first + c, filter));
+  } else {
+    for (int c = 0; c < count; ++c)
+      out[c] = hessian_determinant(hessian_parts(first + c * step, filter));
   }
 }
 
@@ -165,7 +148,8 @@ bool is_local_maximum(const float* below, const float* here, const float* above,
 }
 
 // Fits a quadratic to the 3x3x3 neighbourhood (Brown and Lowe) and returns the offset of its
-// extremum in grid units (x, y, layer); false when it lies outside the neighbourhood.
+// extremum in grid units (x, y, layer); false, as in OpenCV, when an offset exceeds one grid unit
+// or all are zero (a singular fit).
 bool refine_extremum(const float* below, const float* here, const float* above,
                      std::ptrdiff_t cols, std::array<double, 3>& offset) {
   const double v = here[0];
@@ -190,238 +174,339 @@ bool refine_extremum(const float* below, const float* here, const float* above,
   offset[0] = -(a00 * gx + a01 * gy + a02 * gs) / det;
   offset[1] = -(a01 * gx + a11 * gy + a12 * gs) / det;
   offset[2] = -(a02 * gx + a12 * gy + a22 * gs) / det;
-  return std::abs(offset[0]) < 1.0 && std::abs(offset[1]) < 1.0 && std::abs(offset[2]) < 1.0;
+  return (offset[0] != 0.0 || offset[1] != 0.0 || offset[2] != 0.0) &&
+         std::abs(offset[0]) <= 1.0 && std::abs(offset[1]) <= 1.0 && std::abs(offset[2]) <= 1.0;
 }
 
-void detect_in_octave(const IntegralImage& integral, const Options& options, float threshold,
-                      const OctaveGrid& grid, std::vector<cv::KeyPoint>& keypoints) {
-  const int filter_count = options.layers + 2;
-  const std::ptrdiff_t cols = grid.cols;
-  const std::size_t plane = static_cast<std::size_t>(grid.rows) * grid.cols;
-  std::vector<HessianFilter> filters;
-  for (int layer = 0; layer < filter_count; ++layer)
-    filters.push_back(make_filter(filter_size(grid.octave, layer), integral.stride()));
-
-  // Every entry is written before it is read, so the planes are left uninitialised.
-  const std::unique_ptr<float[]> responses(new float[plane * filter_count]);
-  parallel_for(options.threads, grid.rows, [&](int begin, int end, int) {
-    for (int layer = 0; layer < filter_count; ++layer)
-      compute_response_rows(integral, grid, filters[layer], begin, end,
-                            responses.get() + plane * layer);
-  });
-
-  const double size_step = filter_size(grid.octave, 1) - filter_size(grid.octave, 0);
-  std::vector<std::vector<cv::KeyPoint>> found(std::max(options.threads, 1));
-  parallel_for(options.threads, grid.rows - 2, [&](int begin, int end, int worker) {
-    for (int r = begin + 1; r < end + 1; ++r) {
-      for (int layer = 1; layer <= options.layers; ++layer) {
-        const float* here_row = responses.get() + plane * layer + r * cols;
-        for (int c = 1; c < grid.cols - 1; ++c) {
-          const float* here = here_row + c;
-          if (!(*here > threshold)) continue;
-          const float* below = here - plane;
-          const float* above = here + plane;
-          std::array<double, 3> offset{};
-          if (!is_local_maximum(below, here, above, cols) ||
-              !refine_extremum(below, here, above, cols, offset))
-            continue;
-          const HessianParts parts =
-              hessian_parts(grid_entry(integral, grid, r, c), filters[layer]);
-          const float trace = parts.dxx + parts.dyy;
-          const int laplacian_sign = (trace > 0.0f) - (trace < 0.0f);
-          const double x = (grid.first_col + c + offset[0]) * grid.step + grid.centre_offset;
-          const double y = (grid.first_row + r + offset[1]) * grid.step + grid.centre_offset;
-          const double size = filter_size(grid.octave, layer) + offset[2] * size_step;
-          found[worker].emplace_back(static_cast<float>(x), static_cast<float>(y),
-                                     static_cast<float>(size), -1.0f, *here, grid.octave,
-                                     laplacian_sign);
-        }
-      }
-    }
-  });
-  for (const auto& part : found) keypoints.insert(keypoints.end(), part.begin(), part.end());
+// OpenCV's order: decreasing response, then larger, coarser, lower, further left first, so that
+// equal responses still come in one order.
+bool stronger(const cv::KeyPoint& a, const cv::KeyPoint& b) {
+  if (a.response != b.response) return a.response > b.response;
+  if (a.size != b.size) return a.size > b.size;
+  if (a.octave != b.octave) return a.octave > b.octave;
+  if (a.pt.y != b.pt.y) return a.pt.y > b.pt.y;
+  return a.pt.x < b.pt.x;
 }
 
-// Scale sigma of a keypoint: the 9x9 filter approximates a Gaussian of sigma 1.2.
-inline double keypoint_sigma(const cv::KeyPoint& keypoint) { return 1.2 * keypoint.size / 9.0; }
+// Scale of a keypoint: the 9x9 filter approximates a Gaussian of sigma 1.2. In float, as OpenCV
+// computes it, because window sizes are truncated from it.
+inline float keypoint_scale(const cv::KeyPoint& keypoint) { return keypoint.size * 1.2f / 9.0f; }
 
-// A Haar wavelet side rounded to an even number of pixels, so both halves are equal.
-inline int haar_side(double width) {
-  return std::max(2, 2 * static_cast<int>(std::lround(width / 2.0)));
-}
-
-// The integral-image corner whose Haar boxes are centred nearest to image point `coordinate`
-// (pixel centres at integers): `base` is integral and `fraction` its exact remainder, so that a
-// point moved by whole pixels samples exactly the same pattern moved by whole pixels.
-inline int nearest_corner(int base, double fraction) {
-  return base + static_cast<int>(std::floor(fraction + 1.0));
-}
-
+// The orientation samples: grid points within radius 6 (in units of the scale) weighted with a
+// Gaussian of sigma 2.5, as Bay et al. specify and OpenCV samples them.
 struct OrientationSample {
-  int i, j;
+  int x, y;
   float weight;
 };
 
-// The paper's circular neighbourhood of radius 6 sigma, sampled every sigma, weighted with a
-// Gaussian of 2 sigma.
 const std::vector<OrientationSample>& orientation_samples() {
   static const std::vector<OrientationSample> samples = [] {
+    const cv::Mat g = cv::getGaussianKernel(13, 2.5, CV_32F);
     std::vector<OrientationSample> list;
-    for (int j = -6; j <= 6; ++j)
-      for (int i = -6; i <= 6; ++i)
-        if (i * i + j * j < 36)
-          list.push_back({i, j, static_cast<float>(std::exp(-(i * i + j * j) / 8.0))});
+    for (int x = -6; x <= 6; ++x)
+      for (int y = -6; y <= 6; ++y)
+        if (x * x + y * y <= 36)
+          list.push_back({x, y, g.at<float>(x + 6) * g.at<float>(y + 6)});
     return list;
   }();
   return samples;
 }
 
-float dominant_orientation(const IntegralImage& integral, const cv::KeyPoint& keypoint) {
-  const double sigma = keypoint_sigma(keypoint);
-  const int side = haar_side(4.0 * sigma);
-  const int base_x = static_cast<int>(std::floor(keypoint.pt.x));
-  const int base_y = static_cast<int>(std::floor(keypoint.pt.y));
-  const double fraction_x = keypoint.pt.x - base_x;
-  const double fraction_y = keypoint.pt.y - base_y;
-
-  struct Response {
-    double angle, dx, dy;
-  };
-  const auto& samples = orientation_samples();
-  std::vector<Response> responses;
-  responses.reserve(samples.size() * 2);
-  for (const auto& sample : samples) {
-    float dx = 0.0f, dy = 0.0f;
-    integral.haar(nearest_corner(base_y, fraction_y + sample.j * sigma),
-                  nearest_corner(base_x, fraction_x + sample.i * sigma), side, dx, dy);
-    if (dx == 0.0f && dy == 0.0f) continue;
-    responses.push_back({std::atan2(dy, dx), double(dx) * sample.weight,
-                         double(dy) * sample.weight});
+// The dominant direction in degrees: Haar responses of side 4s (rounded to an even number of
+// pixels) at the samples, summed in a 60-degree window slid in 5-degree steps over the sample
+// directions rounded to whole degrees; the window with the longest sum gives the direction,
+// measured clockwise in image coordinates. False when no sample fits in the image.
+bool dominant_direction(const IntegralImage& integral, const cv::KeyPoint& keypoint, float scale,
+                        float& degrees) {
+  const int side = 2 * cvRound(2 * scale);
+  const int half = side / 2;
+  // Both halves of each wavelet have the same area.
+  const float weight = 1.0f / static_cast<float>(half * side);
+  const float corner = static_cast<float>(side - 1) / 2;
+  std::array<float, 360> sum_x{}, sum_y{};
+  bool any = false;
+  for (const OrientationSample& sample : orientation_samples()) {
+    const int x = cvRound(keypoint.pt.x + sample.x * scale - corner);
+    const int y = cvRound(keypoint.pt.y + sample.y * scale - corner);
+    if (y < 0 || y >= integral.height() + 1 - side || x < 0 || x >= integral.width() + 1 - side)
+      continue;
+    const std::uint32_t* top = integral.row(y) + x;
+    const std::uint32_t* middle = integral.row(y + half) + x;
+    const std::uint32_t* bottom = integral.row(y + side) + x;
+    const auto left = static_cast<std::int32_t>(bottom[half] - top[half] - bottom[0] + top[0]);
+    const auto right =
+        static_cast<std::int32_t>(bottom[side] - top[side] - bottom[half] + top[half]);
+    const auto upper = static_cast<std::int32_t>(middle[side] - top[side] - middle[0] + top[0]);
+    const auto lower =
+        static_cast<std::int32_t>(bottom[side] - middle[side] - bottom[0] + middle[0]);
+    // OpenCV's y wavelet is upper minus lower; the direction below negates it back.
+    const float dx = static_cast<float>(right - left) * weight * sample.weight;
+    const float dy = static_cast<float>(upper - lower) * weight * sample.weight;
+    const int bin = cvRound(cv::fastAtan2(dy, dx)) % 360;
+    sum_x[bin] += dx;
+    sum_y[bin] += dy;
+    any = true;
   }
-  if (responses.empty()) return 0.0f;
-  std::sort(responses.begin(), responses.end(),
-            [](const Response& a, const Response& b) { return a.angle < b.angle; });
-  // Every window position that changes the set of responses starts at some response, so sliding
-  // a 60-degree window from each response in turn (over the circle doubled) finds the best one.
-  const std::size_t n = responses.size();
-  for (std::size_t k = 0; k < n; ++k) {
-    Response wrapped = responses[k];
-    wrapped.angle += 2.0 * kPi;
-    responses.push_back(wrapped);
+  if (!any) return false;
+  // Window at i holds the bins within 29 degrees of i, over the circle: sums of a prefix over
+  // three turns.
+  std::array<double, 3 * 360 + 1> prefix_x{}, prefix_y{};
+  for (int k = 0; k < 3 * 360; ++k) {
+    prefix_x[k + 1] = prefix_x[k] + sum_x[k % 360];
+    prefix_y[k + 1] = prefix_y[k] + sum_y[k % 360];
   }
-  const double window = kPi / 3.0;
-  double sum_x = 0.0, sum_y = 0.0, best_norm = -1.0, best_x = 0.0, best_y = 0.0;
-  std::size_t end = 0;
-  for (std::size_t start = 0; start < n; ++start) {
-    while (end < start + n && responses[end].angle < responses[start].angle + window) {
-      sum_x += responses[end].dx;
-      sum_y += responses[end].dy;
-      ++end;
+  float best_x = 0.0f, best_y = 0.0f, best = 0.0f;
+  for (int i = 0; i < 360; i += 5) {
+    const int from = 360 + i - 29, to = 360 + i + 30;
+    const auto x = static_cast<float>(prefix_x[to] - prefix_x[from]);
+    const auto y = static_cast<float>(prefix_y[to] - prefix_y[from]);
+    const float length = x * x + y * y;
+    if (length > best) {
+      best = length;
+      best_x = x;
+      best_y = y;
     }
-    const double norm = sum_x * sum_x + sum_y * sum_y;
-    if (norm > best_norm) {
-      best_norm = norm;
-      best_x = sum_x;
-      best_y = sum_y;
-    }
-    sum_x -= responses[start].dx;
-    sum_y -= responses[start].dy;
   }
-  double degrees = std::atan2(best_y, best_x) * 180.0 / kPi;
-  if (degrees < 0.0) degrees += 360.0;
-  return degrees >= 360.0 ? 0.0f : static_cast<float>(degrees);
+  degrees = cv::fastAtan2(-best_y, best_x);
+  return true;
 }
 
-// 20 x 20 samples (4 x 4 subregions of 5 x 5), one sigma apart, weighted with a Gaussian of 3.3
-// sigma centred on the keypoint.
-constexpr int kDescriptorSamples = 20;
-const std::array<float, kDescriptorSamples * kDescriptorSamples>& descriptor_weights() {
+constexpr int kPatch = 20;
+
+// Weights of the 20 x 20 gradient samples: a Gaussian of sigma 3.3 samples.
+const std::array<float, kPatch * kPatch>& descriptor_weights() {
   static const auto weights = [] {
-    std::array<float, kDescriptorSamples * kDescriptorSamples> table{};
-    for (int v = 0; v < kDescriptorSamples; ++v)
-      for (int u = 0; u < kDescriptorSamples; ++u) {
-        const double du = u - 9.5, dv = v - 9.5;
-        table[v * kDescriptorSamples + u] =
-            static_cast<float>(std::exp(-(du * du + dv * dv) / (2.0 * 3.3 * 3.3)));
-      }
+    const cv::Mat g = cv::getGaussianKernel(kPatch, 3.3, CV_32F);
+    std::array<float, kPatch * kPatch> table{};
+    for (int i = 0; i < kPatch; ++i)
+      for (int j = 0; j < kPatch; ++j) table[i * kPatch + j] = g.at<float>(i) * g.at<float>(j);
     return table;
   }();
   return weights;
 }
 
-void describe_keypoint(const IntegralImage& integral, const cv::KeyPoint& keypoint, bool upright,
-                       bool extended, float* out) {
-  const double sigma = keypoint_sigma(keypoint);
-  const int side = haar_side(2.0 * sigma);
-  double cos_a = 1.0, sin_a = 0.0;
-  if (!upright && keypoint.angle >= 0.0f) {
-    const double radians = keypoint.angle * kPi / 180.0;
-    cos_a = std::cos(radians);
-    sin_a = std::sin(radians);
+// OpenCV's pixel-area weights (INTER_AREA) for shrinking `source` samples to `target`: each
+// target sample averages the source samples its cell [d * scale, (d + 1) * scale) covers, with
+// the fractions of samples at the cell's ends counted in proportion (and dropped below 1/1000).
+// Here as, per target, one weight for the whole samples [first, last) and one for each end.
+void area_cells(int source, int target, std::vector<AreaCell>& cells) {
+  cells.resize(target);
+  const double scale = static_cast<double>(source) / target;
+  for (int d = 0; d < target; ++d) {
+    AreaCell& cell = cells[d];
+    const double begin = d * scale, end = begin + scale;
+    const double width = std::min(scale, source - begin);
+    cell.last = std::min(cvFloor(end), source - 1);
+    cell.first = std::min(cvCeil(begin), cell.last);
+    cell.whole = static_cast<float>(1.0 / width);
+    cell.before = cell.first - begin > 1e-3 ? static_cast<float>((cell.first - begin) / width) : 0.0f;
+    cell.after = end - cell.last > 1e-3
+                     ? static_cast<float>(std::min(std::min(end - cell.last, 1.0), width) / width)
+                     : 0.0f;
   }
-  // Positions on a 1/64-pixel grid are exact binary fractions, so a keypoint moved by whole
-  // pixels keeps exactly the same fractional part and samples exactly the same pattern.
-  const double x = std::round(static_cast<double>(keypoint.pt.x) * 64.0) / 64.0;
-  const double y = std::round(static_cast<double>(keypoint.pt.y) * 64.0) / 64.0;
-  const int base_x = static_cast<int>(std::floor(x));
-  const int base_y = static_cast<int>(std::floor(y));
-  const double fraction_x = x - base_x;
-  const double fraction_y = y - base_y;
+}
 
+// Rows of the keypoint's (20 + 1)s window in its frame, as OpenCV samples it (`side` bytes each).
+// Oriented: rotated by the keypoint's angle with bilinear interpolation, rounded, and the nearest
+// pixel (clamped) where the 2x2 neighbourhood leaves the image. Upright SURF's frame is the image
+// at 270 degrees (window rows are image columns read upwards); its window is produced transposed,
+// as image rows from the bottom up, read left to right, because area averaging does not depend
+// on the order of the axes and image rows are contiguous.
+class WindowSampler {
+ public:
+  WindowSampler(const cv::Mat& image, const cv::KeyPoint& keypoint, int side, bool upright)
+      : image_(image), upright_(upright), side_(side) {
+    const float offset = -static_cast<float>(side - 1) / 2;
+    if (upright) {
+      left_ = cvRound(keypoint.pt.x + offset);
+      bottom_ = cvRound(keypoint.pt.y - offset);
+      return;
+    }
+    const float radians = keypoint.angle * static_cast<float>(CV_PI / 180);
+    sin_ = -std::sin(radians);
+    cos_ = std::cos(radians);
+    // Row starts accumulate in float, as OpenCV's do.
+    start_x_ = keypoint.pt.x + offset * cos_ + offset * sin_;
+    start_y_ = keypoint.pt.y - offset * sin_ + offset * cos_;
+  }
+
+  bool transposed() const { return upright_; }
+
+  // Rows come in order 0, 1, 2, ...
+  void next_row(unsigned char* out) {
+    const int last_col = image_.cols - 1, last_row = image_.rows - 1;
+    if (upright_) {
+      const unsigned char* row = image_.ptr<unsigned char>(std::clamp(bottom_ - row_++, 0, last_row));
+      if (left_ >= 0 && left_ + side_ <= image_.cols) {
+        std::copy(row + left_, row + left_ + side_, out);
+      } else {
+        for (int j = 0; j < side_; ++j) out[j] = row[std::clamp(left_ + j, 0, last_col)];
+      }
+      return;
+    }
+    const double x0 = start_x_, y0 = start_y_;
+    const double dx = cos_, dy = -static_cast<double>(sin_);
+    const std::size_t stride = image_.step;
+    const unsigned char* data = image_.data;
+    for (int j = 0; j < side_; ++j) {
+      const double x = x0 + j * dx, y = y0 + j * dy;
+      if (x >= 0.0 && y >= 0.0 && x < last_col && y < last_row) {
+        const int ix = static_cast<int>(x), iy = static_cast<int>(y);
+        const float a = static_cast<float>(x - ix), b = static_cast<float>(y - iy);
+        const unsigned char* p = data + iy * stride + ix;
+        out[j] = static_cast<unsigned char>(cvRound(p[0] * (1.f - a) * (1.f - b) +
+                                                    p[1] * a * (1.f - b) +
+                                                    p[stride] * (1.f - a) * b +
+                                                    p[stride + 1] * a * b));
+      } else {
+        out[j] = image_.at<unsigned char>(std::clamp(cvRound(y), 0, last_row),
+                                          std::clamp(cvRound(x), 0, last_col));
+      }
+    }
+    start_x_ += sin_;
+    start_y_ += cos_;
+  }
+
+ private:
+  const cv::Mat& image_;
+  bool upright_;
+  int side_;
+  int left_ = 0, bottom_ = 0, row_ = 0;
+  float sin_ = 0, cos_ = 0, start_x_ = 0, start_y_ = 0;
+};
+
+}  // namespace
+
+// The (20 + 1) x (20 + 1) patch of the keypoint: its window area-averaged to one pixel per scale
+// unit with OpenCV's INTER_AREA weights and rounding to 8 bits, one window row at a time so that
+// the window itself is never stored. Sums of whole samples are taken in integers from a running
+// sum of the row; they differ from OpenCV's float sums by rounding alone.
+void Extractor::sample_patch(const cv::KeyPoint& keypoint, PatchWorkspace& work) const {
+  constexpr int n = kPatch + 1;
+  const int side = static_cast<int>(n * keypoint_scale(keypoint));
+  WindowSampler sampler(image_, keypoint, side, options_.upright);
+  if (side < n) {
+    // Only keypoints of other detectors are this small; OpenCV enlarges their window.
+    const int rows = std::max(side, 1);
+    work.window.create(rows, rows, CV_8U);
+    for (int i = 0; i < side; ++i) sampler.next_row(work.window.ptr<unsigned char>(i));
+    if (sampler.transposed()) cv::transpose(work.window.clone(), work.window);
+    cv::resize(work.window, work.patch, cv::Size(n, n), 0, 0, cv::INTER_AREA);
+    return;
+  }
+  work.row.resize(side);
+  work.running.resize(side + 1);
+  std::array<float, n * n> sums{};
+  const int factor = side / n;
+  const bool whole = factor * n == side;
+  if (!whole) area_cells(side, n, work.cells);
+  std::array<float, n> across{};
+  std::array<int, n * n> whole_sums{};
+  for (int i = 0; i < side; ++i) {
+    sampler.next_row(work.row.data());
+    int total = 0;
+    work.running[0] = 0;
+    for (int j = 0; j < side; ++j) work.running[j + 1] = total += work.row[j];
+    if (whole) {
+      // Whole samples per cell: OpenCV's integer path.
+      int* cell = whole_sums.data() + (i / factor) * n;
+      for (int d = 0; d < n; ++d) cell[d] += work.running[(d + 1) * factor] - work.running[d * factor];
+      continue;
+    }
+    for (int d = 0; d < n; ++d) {
+      const AreaCell& c = work.cells[d];
+      float value = static_cast<float>(work.running[c.last] - work.running[c.first]) * c.whole;
+      if (c.before > 0.0f) value += work.row[c.first - 1] * c.before;
+      if (c.after > 0.0f) value += work.row[c.last] * c.after;
+      across[d] = value;
+    }
+    // Row i counts in the cell that ends after it wholly or in part, and in the next cell in part.
+    for (int d = std::max(0, i * n / side - 1); d < n && work.cells[d].first - 1 <= i; ++d) {
+      const AreaCell& c = work.cells[d];
+      const float weight = i >= c.first && i < c.last ? c.whole
+                           : i == c.first - 1         ? c.before
+                           : i == c.last              ? c.after
+                                                      : 0.0f;
+      if (weight == 0.0f) continue;
+      float* cell = sums.data() + d * n;
+      for (int j = 0; j < n; ++j) cell[j] += weight * across[j];
+    }
+  }
+  work.patch.create(n, n, CV_8U);
+  const float inverse = 1.0f / static_cast<float>(factor * factor);
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c) {
+      // The upright window came transposed.
+      const int k = sampler.transposed() ? c * n + r : r * n + c;
+      // OpenCV rounds ties up for factor 2 and to even otherwise.
+      work.patch.at<unsigned char>(r, c) =
+          !whole        ? cv::saturate_cast<unsigned char>(sums[k])
+          : factor == 2 ? static_cast<unsigned char>((whole_sums[k] + 2) >> 2)
+                        : cv::saturate_cast<unsigned char>(whole_sums[k] * inverse);
+    }
+}
+
+namespace {
+
+// The descriptor: gradients of the patch (2 x 2 pixel differences, i.e. Haar wavelets of side 2s)
+// weighted with a Gaussian, summed over 4 x 4 subregions of 5 x 5 samples as (sum dx, sum dy,
+// sum |dx|, sum |dy|); the extended descriptor splits the sums of dx and |dx| by the sign of dy
+// and those of dy and |dy| by the sign of dx.
+void describe_patch(const cv::Mat& patch, bool extended, float* out) {
+  std::array<float, kPatch * kPatch> gx{}, gy{};
+  const auto& weights = descriptor_weights();
+  for (int i = 0; i < kPatch; ++i) {
+    const unsigned char* row = patch.ptr<unsigned char>(i);
+    const unsigned char* next = patch.ptr<unsigned char>(i + 1);
+    for (int j = 0; j < kPatch; ++j) {
+      const float w = weights[i * kPatch + j];
+      gx[i * kPatch + j] = static_cast<float>(row[j + 1] - row[j] + next[j + 1] - next[j]) * w;
+      gy[i * kPatch + j] = static_cast<float>(next[j] - row[j] + next[j + 1] - row[j + 1]) * w;
+    }
+  }
   const int length = descriptor_length(extended);
   std::fill(out, out + length, 0.0f);
-  const auto& weights = descriptor_weights();
-  for (int v = 0; v < kDescriptorSamples; ++v) {
-    const double sv = (v - 9.5) * sigma;
-    for (int u = 0; u < kDescriptorSamples; ++u) {
-      const double su = (u - 9.5) * sigma;
-      float dx = 0.0f, dy = 0.0f;
-      integral.haar(nearest_corner(base_y, fraction_y + su * sin_a + sv * cos_a),
-                    nearest_corner(base_x, fraction_x + su * cos_a - sv * sin_a), side, dx, dy);
-      const float weight = weights[v * kDescriptorSamples + u];
-      // Responses in the keypoint's frame, so that the descriptor turns with the keypoint.
-      const float du = weight * static_cast<float>(dx * cos_a + dy * sin_a);
-      const float dv = weight * static_cast<float>(-dx * sin_a + dy * cos_a);
-      const int cell = (v / 5) * 4 + u / 5;
+  const int per_cell = extended ? 8 : 4;
+  for (int i = 0; i < kPatch; ++i) {
+    for (int j = 0; j < kPatch; ++j) {
+      const float dx = gx[i * kPatch + j], dy = gy[i * kPatch + j];
+      float* bin = out + ((i / 5) * 4 + j / 5) * per_cell;
       if (!extended) {
-        float* bin = out + cell * 4;
-        bin[0] += du;
-        bin[1] += dv;
-        bin[2] += std::abs(du);
-        bin[3] += std::abs(dv);
+        bin[0] += dx;
+        bin[1] += dy;
+        bin[2] += std::abs(dx);
+        bin[3] += std::abs(dy);
       } else {
-        // The extended descriptor splits each sum by the sign of the other response.
-        float* bin = out + cell * 8;
-        const int by_dv = dv < 0.0f ? 0 : 2;
-        bin[by_dv] += du;
-        bin[by_dv + 1] += std::abs(du);
-        const int by_du = du < 0.0f ? 4 : 6;
-        bin[by_du] += dv;
-        bin[by_du + 1] += std::abs(dv);
+        float* by_dy = bin + (dy >= 0.0f ? 0 : 2);
+        by_dy[0] += dx;
+        by_dy[1] += std::abs(dx);
+        float* by_dx = bin + (dx >= 0.0f ? 4 : 6);
+        by_dx[0] += dy;
+        by_dx[1] += std::abs(dy);
       }
     }
   }
   double norm = 0.0;
   for (int k = 0; k < length; ++k) norm += double(out[k]) * out[k];
-  if (norm > 0.0) {
-    const float scale = static_cast<float>(1.0 / std::sqrt(norm));
-    for (int k = 0; k < length; ++k) out[k] *= scale;
-  }
+  const auto scale = static_cast<float>(1.0 / (std::sqrt(norm) + FLT_EPSILON));
+  for (int k = 0; k < length; ++k) out[k] *= scale;
 }
 
 }  // namespace
 
-IntegralImage::IntegralImage(const cv::Mat& gray8)
-    : width_(gray8.cols),
-      height_(gray8.rows),
-      stride_(gray8.cols + 1),
-      data_(static_cast<std::size_t>(gray8.rows + 1) * (gray8.cols + 1), 0u) {
+void IntegralImage::assign(const cv::Mat& gray8) {
   CV_Assert(gray8.empty() || gray8.type() == CV_8UC1);
+  width_ = gray8.cols;
+  height_ = gray8.rows;
+  stride_ = gray8.cols + 1;
+  data_.resize(static_cast<std::size_t>(height_ + 1) * stride_);
+  std::fill(data_.begin(), data_.begin() + stride_, 0u);
   for (int y = 0; y < height_; ++y) {
     const std::uint8_t* source = gray8.ptr<std::uint8_t>(y);
     const std::uint32_t* above = data_.data() + y * stride_;
     std::uint32_t* entry = data_.data() + (y + 1) * stride_;
     std::uint32_t running = 0;
+    entry[0] = 0;
     for (int x = 0; x < width_; ++x) {
       running += source[x];
       entry[x + 1] = above[x + 1] + running;
@@ -429,49 +514,116 @@ IntegralImage::IntegralImage(const cv::Mat& gray8)
   }
 }
 
-void IntegralImage::haar(int y, int x, int size, float& dx, float& dy) const {
-  const int half = size / 2;
-  const int x0 = std::clamp(x - half, 0, width_), x1 = std::clamp(x, 0, width_),
-            x2 = std::clamp(x + half, 0, width_);
-  const std::uint32_t* r0 = row(std::clamp(y - half, 0, height_));
-  const std::uint32_t* r1 = row(std::clamp(y, 0, height_));
-  const std::uint32_t* r2 = row(std::clamp(y + half, 0, height_));
-  auto box = [](const std::uint32_t* top, const std::uint32_t* bottom, int left, int right) {
-    return static_cast<std::int32_t>(bottom[right] - top[right] - bottom[left] + top[left]);
-  };
-  dx = static_cast<float>(box(r0, r2, x1, x2) - box(r0, r2, x0, x1));
-  dy = static_cast<float>(box(r1, r2, x0, x2) - box(r0, r1, x0, x2));
+void Extractor::set_image(const cv::Mat& gray8) {
+  image_ = gray8;
+  integral_.assign(gray8);
 }
 
-int filter_size(int octave, int layer) { return (9 + 6 * layer) << octave; }
+void Extractor::detect(double threshold, std::vector<cv::KeyPoint>& keypoints) {
+  keypoints.clear();
+  const int height = integral_.height(), width = integral_.width();
+  const int chunks = std::max(options_.threads, 1);
+  found_.resize(chunks);
+  const auto limit = static_cast<float>(threshold);
+  for (int octave = 0; octave < options_.octaves; ++octave) {
+    const int step = 1 << octave;
+    std::vector<Layer> layers(options_.layers + 2);
+    for (int l = 0; l < static_cast<int>(layers.size()); ++l) {
+      layers[l].size = filter_size(octave, l);
+      layers[l].margin = (layers[l].size / 2) / step;
+      layers[l].filter = make_filter(layers[l].size, integral_.stride());
+    }
+    // OpenCV leaves octaves whose largest filter exceeds the image undefined; none follow.
+    if (layers.back().size > height || layers.back().size > width) break;
+    const int rows = height / step, cols = width / step;
+    const std::size_t plane = static_cast<std::size_t>(rows) * cols;
+    responses_.resize(plane * layers.size());
 
-std::vector<cv::KeyPoint> detect(const IntegralImage& integral, const Options& options,
-                                 double threshold) {
-  std::vector<cv::KeyPoint> keypoints;
-  for (int octave = 0; octave < options.octaves; ++octave) {
-    OctaveGrid grid;
-    if (!make_grid(integral, octave, options.layers, grid)) break;
-    detect_in_octave(integral, options, static_cast<float>(threshold), grid, keypoints);
+    run_chunks(chunks, rows, [&](int begin, int end, int) {
+      for (int l = 0; l < static_cast<int>(layers.size()); ++l) {
+        const Layer& layer = layers[l];
+        const Span r = needed_span(height, layers, step, l), c = needed_span(width, layers, step, l);
+        for (int i = std::max(begin, r.first); i < std::min(end, r.end); ++i) {
+          const std::uint32_t* first =
+              integral_.row(step * (i - layer.margin)) + step * (c.first - layer.margin);
+          compute_response_row(first, step, c.end - c.first, layer.filter,
+                               responses_.data() + plane * l + static_cast<std::size_t>(i) * cols +
+                                   c.first);
+        }
+      }
+    });
+
+    for (auto& part : found_) part.clear();
+    run_chunks(chunks, rows, [&](int begin, int end, int chunk) {
+      for (int l = 1; l <= options_.layers; ++l) {
+        const Layer& layer = layers[l];
+        const int keep = (layers[l + 1].size / 2) / step + 1;
+        const double size_step = layer.size - layers[l - 1].size;
+        for (int i = std::max(begin, keep); i < std::min(end, rows - keep); ++i) {
+          const float* here_row = responses_.data() + plane * l + static_cast<std::size_t>(i) * cols;
+          for (int j = keep; j < cols - keep; ++j) {
+            const float* here = here_row + j;
+            if (!(*here > limit)) continue;
+            const float* below = here - plane;
+            const float* above = here + plane;
+            std::array<double, 3> offset{};
+            if (!is_local_maximum(below, here, above, cols) ||
+                !refine_extremum(below, here, above, cols, offset))
+              continue;
+            const HessianParts parts = hessian_parts(
+                integral_.row(step * (i - layer.margin)) + step * (j - layer.margin), layer.filter);
+            const float trace = parts.dxx + parts.dyy;
+            const int laplacian_sign = (trace > 0.0f) - (trace < 0.0f);
+            const float centre = static_cast<float>(step - 1) * 0.5f;
+            const auto x = static_cast<float>(step * j + centre + offset[0] * step);
+            const auto y = static_cast<float>(step * i + centre + offset[1] * step);
+            const auto size = static_cast<float>(cvRound(layer.size + offset[2] * size_step));
+            found_[chunk].emplace_back(x, y, size, -1.0f, *here, octave, laplacian_sign);
+          }
+        }
+      }
+    });
+    for (const auto& part : found_) keypoints.insert(keypoints.end(), part.begin(), part.end());
   }
-  return keypoints;
+  std::sort(keypoints.begin(), keypoints.end(), stronger);
 }
 
-void assign_orientations(const IntegralImage& integral, std::vector<cv::KeyPoint>& keypoints,
-                         int threads) {
-  parallel_for(threads, static_cast<int>(keypoints.size()), [&](int begin, int end, int) {
-    for (int k = begin; k < end; ++k)
-      if (keypoints[k].angle < 0.0f) keypoints[k].angle = dominant_orientation(integral, keypoints[k]);
+void Extractor::orient(std::vector<cv::KeyPoint>& keypoints) {
+  const int count = static_cast<int>(keypoints.size());
+  keep_.assign(keypoints.size(), 0);
+  run_chunks(options_.threads, count, [&](int begin, int end, int) {
+    for (int k = begin; k < end; ++k) {
+      cv::KeyPoint& keypoint = keypoints[k];
+      const float scale = keypoint_scale(keypoint);
+      const int side = 2 * cvRound(2 * scale);
+      if (!(keypoint.size > 0.0f) || integral_.height() + 1 < side ||
+          integral_.width() + 1 < side)
+        continue;
+      if (options_.upright) {
+        keypoint.angle = 270.0f;
+      } else if (!dominant_direction(integral_, keypoint, scale, keypoint.angle)) {
+        continue;
+      }
+      keep_[k] = 1;
+    }
   });
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < keypoints.size(); ++k)
+    if (keep_[k]) keypoints[kept++] = keypoints[k];
+  keypoints.resize(kept);
 }
 
-cv::Mat describe(const IntegralImage& integral, const std::vector<cv::KeyPoint>& keypoints,
-                 bool upright, bool extended, int threads) {
-  cv::Mat descriptors(static_cast<int>(keypoints.size()), descriptor_length(extended), CV_32F);
-  parallel_for(threads, descriptors.rows, [&](int begin, int end, int) {
-    for (int k = begin; k < end; ++k)
-      describe_keypoint(integral, keypoints[k], upright, extended, descriptors.ptr<float>(k));
+void Extractor::describe(const std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors) {
+  const int count = static_cast<int>(keypoints.size());
+  descriptors.create(count, descriptor_length(options_.extended), CV_32F);
+  const int chunks = std::max(options_.threads, 1);
+  workspaces_.resize(chunks);
+  run_chunks(chunks, count, [&](int begin, int end, int chunk) {
+    for (int k = begin; k < end; ++k) {
+      sample_patch(keypoints[k], workspaces_[chunk]);
+      describe_patch(workspaces_[chunk].patch, options_.extended, descriptors.ptr<float>(k));
+    }
   });
-  return descriptors;
 }
 
 }  // namespace bearnav::surf

@@ -1,4 +1,7 @@
-// SURF and upright SURF written for bearnav (see surf.hpp), as a detector and a descriptor.
+// SURF and upright SURF written for bearnav in OpenCV's conventions (see surf.hpp), as a detector
+// and a descriptor.
+#include <opencv2/features2d.hpp>
+
 #include "bearnav/adaptive_threshold.hpp"
 #include "bearnav/error.hpp"
 #include "bearnav/features.hpp"
@@ -15,65 +18,68 @@ constexpr double kMaxAdaptiveThreshold = 1e7;
 class SurfFrontend final : public bearnav::FeatureFrontend {
  public:
   SurfFrontend(const bearnav::surf::Options& options, int max_features)
-      : options_(options),
-        threshold_(options.hessian_threshold, max_features, kMinAdaptiveThreshold,
-                   kMaxAdaptiveThreshold) {}
+      : options_(options), max_features_(max_features), extractor_(options) {
+    reset();
+  }
 
   bool can_detect() const override { return true; }
   bool can_describe() const override { return true; }
 
   void detect(const cv::Mat& image, std::vector<cv::KeyPoint>& keypoints) override {
-    check_image(image);
-    const bearnav::surf::IntegralImage integral(image);
-    detect_oriented(integral, keypoints);
+    set_image(image);
+    detect_oriented(image.size(), keypoints);
   }
 
+  // Keypoints of another detector are oriented here (OpenCV's SURF does the same), and dropped
+  // where no orientation sample fits the image.
   void compute(const cv::Mat& image, std::vector<cv::KeyPoint>& keypoints,
                cv::Mat& descriptors) override {
-    check_image(image);
-    const bearnav::surf::IntegralImage integral(image);
-    describe(integral, keypoints, descriptors);
+    set_image(image);
+    extractor_.orient(keypoints);
+    extractor_.describe(keypoints, descriptors);
   }
 
   void detect_and_compute(const cv::Mat& image, std::vector<cv::KeyPoint>& keypoints,
                           cv::Mat& descriptors) override {
-    check_image(image);
-    const bearnav::surf::IntegralImage integral(image);
-    detect_oriented(integral, keypoints);
-    describe(integral, keypoints, descriptors);
+    set_image(image);
+    detect_oriented(image.size(), keypoints);
+    extractor_.describe(keypoints, descriptors);
   }
 
   bearnav::DescriptorInfo descriptor_info() const override {
     return {cv::NORM_L2, CV_32F, bearnav::surf::descriptor_length(options_.extended)};
   }
 
+  void set_detection_border(int pixels) override { border_ = pixels; }
+
+  void reset() override {
+    threshold_ = bearnav::AdaptiveThreshold(options_.hessian_threshold, max_features_,
+                                            kMinAdaptiveThreshold, kMaxAdaptiveThreshold);
+  }
+
  private:
-  static void check_image(const cv::Mat& image) {
+  void set_image(const cv::Mat& image) {
     if (!image.empty() && image.type() != CV_8UC1)
       throw bearnav::Error("surf: expected an 8-bit greyscale image, got OpenCV type " +
                            std::to_string(image.type()));
+    extractor_.set_image(image);
   }
 
-  void detect_oriented(const bearnav::surf::IntegralImage& integral,
-                       std::vector<cv::KeyPoint>& keypoints) {
-    keypoints = bearnav::surf::detect(integral, options_, threshold_.threshold());
+  void detect_oriented(const cv::Size& size, std::vector<cv::KeyPoint>& keypoints) {
+    extractor_.detect(threshold_.threshold(), keypoints);
+    // Dropped before trimming to max_features, so that a descriptor that cannot describe them
+    // still receives that many.
+    if (border_ > 0) cv::KeyPointsFilter::runByImageBorder(keypoints, size, border_);
     // Trimming before orientation spares the work on keypoints that would be dropped.
     threshold_.update_and_trim(keypoints);
-    if (!options_.upright)
-      bearnav::surf::assign_orientations(integral, keypoints, options_.threads);
-  }
-
-  // Keypoints from another detector carry no SURF orientation (angle -1); they get one here.
-  void describe(const bearnav::surf::IntegralImage& integral, std::vector<cv::KeyPoint>& keypoints,
-                cv::Mat& descriptors) const {
-    if (!options_.upright)
-      bearnav::surf::assign_orientations(integral, keypoints, options_.threads);
-    descriptors = bearnav::surf::describe(integral, keypoints, options_.upright,
-                                          options_.extended, options_.threads);
+    extractor_.orient(keypoints);
   }
 
   bearnav::surf::Options options_;
-  bearnav::AdaptiveThreshold threshold_;
+  int max_features_;
+  int border_ = 0;
+  bearnav::surf::Extractor extractor_;
+  bearnav::AdaptiveThreshold threshold_{0.0, 0, 0.0, 0.0};
 };
 
 bearnav::Plugin* create_surf(const nlohmann::json& values) {
@@ -92,13 +98,15 @@ bearnav::Plugin* create_surf(const nlohmann::json& values) {
   return new SurfFrontend(options, max_features);
 }
 
+// 2.0.0: OpenCV's filters, grid, orientation and descriptor sampling; descriptors of 1.x differ,
+// so maps made with it are refused.
 const bearnav::PluginDescriptor kSurfDescriptor{
     bearnav::kPluginAbiVersion,
     "surf",
     bearnav::PluginKind::Feature,
-    "1.0.0",
-    "SURF (Bay et al. 2008), optionally upright: box-filter Hessian keypoints with 64/128-value "
-    "Haar descriptors, L2 norm",
+    "2.0.0",
+    "SURF (Bay et al. 2008) as OpenCV contrib computes it, optionally upright: box-filter Hessian "
+    "keypoints with 64/128-value Haar descriptors, L2 norm",
     R"({
       "hessian_threshold": 100,
       "octaves": 4,

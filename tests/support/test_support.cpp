@@ -13,6 +13,11 @@ std::filesystem::path shared_datasets_dir() {
   return std::filesystem::is_directory(dir) ? dir : std::filesystem::path();
 }
 
+std::filesystem::path shared_reference_dir(const std::string& name) {
+  std::filesystem::path dir = std::filesystem::path(BEARNAV_SHARED_DIR) / "reference" / name;
+  return std::filesystem::is_directory(dir) ? dir : std::filesystem::path();
+}
+
 const PluginRegistry& build_registry() {
   static const PluginRegistry registry({BEARNAV_TEST_PLUGIN_DIR});
   return registry;

@@ -13,6 +13,9 @@ namespace bearnav::test {
 // ../shared/datasets, or empty when the recorded data is not beside this checkout.
 std::filesystem::path shared_datasets_dir();
 
+// ../shared/reference/<name> (reference outputs of other implementations), or empty when absent.
+std::filesystem::path shared_reference_dir(const std::string& name);
+
 // A registry over the plugins of this build tree only.
 const PluginRegistry& build_registry();
 

@@ -225,17 +225,18 @@ void check_transforms(const std::string& label, const cv::Mat& image, const nloh
 
 cv::Mat synthetic_scene() { return bearnav::procedural_texture(cv::Size(640, 480), 7); }
 
-// Floors a little below what this SURF measured on both test images (figures in the report);
-// the literature's circle-overlap repeatability for SURF at such changes is 60-80%.
+// Floors a little below what this SURF, which computes OpenCV's, measured on both test images
+// (figures in the report); the literature's circle-overlap repeatability for SURF at such changes
+// is 60-80%.
 std::vector<std::pair<Transform, Expectation>> geometric_cases(const cv::Mat& image) {
-  return {{rotated(image, 30), {0.55, 0.75, 0.5}},  {rotated(image, 60), {0.55, 0.75, 0.5}},
+  return {{rotated(image, 30), {0.55, 0.75, 0.45}},  {rotated(image, 60), {0.55, 0.75, 0.45}},
           {rotated(image, 90), {0.8, 0.9, 0.9}},    {scaled(image, 0.7), {0.65, 0.7, 0.65}},
           {scaled(image, 1.4), {0.65, 0.7, 0.65}}};
 }
 
 std::vector<std::pair<Transform, Expectation>> appearance_cases(const cv::Mat& image) {
   return {{photometric(image, 0.8, 40), {0.9, 0.8, 0.9}},
-          {noisy(image, 5), {0.85, 0.9, 0.85}},
+          {noisy(image, 5), {0.8, 0.9, 0.85}},
           {shifted(image, 37), {0.9, 0.9, 0.9}}};
 }
 
@@ -249,7 +250,7 @@ TEST(SurfQuality, SyntheticSceneUnderAppearanceChange) {
   check_transforms("synthetic", image, nlohmann::json::object(), appearance_cases(image));
 }
 
-// A campus scene in summer; the original system's threshold of 400 leaves about 300 keypoints.
+// A campus scene in summer; the original system's threshold of 400 leaves about 1900 keypoints.
 cv::Mat outdoor_photograph() {
   return bearnav::read_gray_image(bearnav::test::shared_datasets_dir() / "michigan/images/p01/m06.png");
 }
@@ -270,7 +271,7 @@ TEST(SurfQuality, OutdoorPhotographUnderAppearanceChange) {
 TEST(SurfQuality, UprightSurfUnderShiftAndNoise) {
   const cv::Mat image = synthetic_scene();
   check_transforms("upright", image, {{"upright", true}},
-                   {{shifted(image, 37), {0.9, 0.9, 0.9}}, {noisy(image, 5), {0.85, 0.9, 0.85}}});
+                   {{shifted(image, 37), {0.9, 0.9, 0.9}}, {noisy(image, 5), {0.8, 0.9, 0.85}}});
 }
 
 TEST(SurfQuality, ExtendedDescriptorMatchesUnderRotation) {
@@ -393,7 +394,7 @@ TEST(SurfFrontend, FindsBlobsAtTheirCentreAndScale) {
 TEST(SurfFrontend, MaxFeaturesSettlesOnTheTarget) {
   const cv::Mat image = synthetic_scene();
   // Starting far too high, the threshold must come down over successive frames.
-  auto surf = make_surf({{"hessian_threshold", 3000}, {"max_features", 300}});
+  auto surf = make_surf({{"hessian_threshold", 50000}, {"max_features", 300}});
   std::vector<std::size_t> counts;
   for (int frame = 0; frame < 10; ++frame) {
     std::vector<cv::KeyPoint> keypoints;
