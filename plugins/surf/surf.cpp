@@ -272,6 +272,12 @@ bool dominant_direction(const IntegralImage& integral, const cv::KeyPoint& keypo
 }
 
 constexpr int kPatch = 20;
+// Windows of at least this many pixels per patch pixel are sampled on a pyramid level unless the
+// options ask for exact windows (their cost grows with the square of the keypoint's size):
+// from 63 pixels for rotated windows, interpolated pixel by pixel, from 84 for upright ones,
+// which are copied.
+constexpr int kExactRotatedWindow = 3;
+constexpr int kExactUprightWindow = 4;
 
 // Weights of the 20 x 20 gradient samples: a Gaussian of sigma 3.3 samples.
 const std::array<float, kPatch * kPatch>& descriptor_weights() {
@@ -346,28 +352,64 @@ class WindowSampler {
     }
     const double x0 = start_x_, y0 = start_y_;
     const double dx = cos_, dy = -static_cast<double>(sin_);
-    const std::size_t stride = image_.step;
-    const unsigned char* data = image_.data;
-    for (int j = 0; j < side_; ++j) {
+    auto inside = [&](int j) {
       const double x = x0 + j * dx, y = y0 + j * dy;
-      if (x >= 0.0 && y >= 0.0 && x < last_col && y < last_row) {
-        const int ix = static_cast<int>(x), iy = static_cast<int>(y);
-        const float a = static_cast<float>(x - ix), b = static_cast<float>(y - iy);
-        const unsigned char* p = data + iy * stride + ix;
-        out[j] = static_cast<unsigned char>(cvRound(p[0] * (1.f - a) * (1.f - b) +
-                                                    p[1] * a * (1.f - b) +
-                                                    p[stride] * (1.f - a) * b +
-                                                    p[stride + 1] * a * b));
-      } else {
-        out[j] = image_.at<unsigned char>(std::clamp(cvRound(y), 0, last_row),
-                                          std::clamp(cvRound(x), 0, last_col));
+      return x >= 0.0 && y >= 0.0 && x < last_col && y < last_row;
+    };
+    // The samples whose 2x2 neighbourhood lies in the image are one run [first, end) of the row
+    // (a line crosses a rectangle once), interpolated without per-sample checks.
+    int first = 0, end = side_;
+    narrow(x0, dx, last_col, first, end);
+    narrow(y0, dy, last_row, first, end);
+    while (first < end && !inside(first)) ++first;
+    while (end > first && !inside(end - 1)) --end;
+    while (first > 0 && inside(first - 1)) --first;
+    while (end < side_ && inside(end)) ++end;
+    for (int j = 0; j < side_; ++j) {
+      if (j == first && first < end) {
+        interpolate(x0, dx, y0, dy, first, end, out);
+        j = end - 1;
+        continue;
       }
+      out[j] = image_.at<unsigned char>(std::clamp(cvRound(y0 + j * dy), 0, last_row),
+                                        std::clamp(cvRound(x0 + j * dx), 0, last_col));
     }
     start_x_ += sin_;
     start_y_ += cos_;
   }
 
  private:
+  // Narrows [first, end) to about the j with 0 <= origin + j * step < limit.
+  static void narrow(double origin, double step, int limit, int& first, int& end) {
+    if (step == 0.0) {
+      if (!(origin >= 0.0 && origin < limit)) end = first;
+      return;
+    }
+    double low = -origin / step, high = (limit - origin) / step;
+    if (step < 0.0) std::swap(low, high);
+    first = std::max(first, static_cast<int>(std::clamp(std::floor(low), -1.0, 1e9)));
+    end = std::min(end, static_cast<int>(std::clamp(std::ceil(high) + 1.0, -1.0, 1e9)));
+    end = std::max(end, first);
+  }
+
+  // Bilinear samples first .. end - 1 of the row, all of whose neighbourhoods are in the image.
+  void interpolate(double x0, double dx, double y0, double dy, int first, int end,
+                   unsigned char* out) const {
+    const std::size_t stride = image_.step;
+    const unsigned char* data = image_.data;
+    for (int j = first; j < end; ++j) {
+      const double x = x0 + j * dx, y = y0 + j * dy;
+      // Non-negative here, so truncation is the floor.
+      const int ix = static_cast<int>(x), iy = static_cast<int>(y);
+      const float a = static_cast<float>(x - ix), b = static_cast<float>(y - iy);
+      const unsigned char* p = data + iy * stride + ix;
+      out[j] = static_cast<unsigned char>(cvRound(p[0] * (1.f - a) * (1.f - b) +
+                                                  p[1] * a * (1.f - b) +
+                                                  p[stride] * (1.f - a) * b +
+                                                  p[stride + 1] * a * b));
+    }
+  }
+
   const cv::Mat& image_;
   bool upright_;
   int side_;
@@ -384,6 +426,11 @@ class WindowSampler {
 void Extractor::sample_patch(const cv::KeyPoint& keypoint, PatchWorkspace& work) const {
   constexpr int n = kPatch + 1;
   const int side = static_cast<int>(n * keypoint_scale(keypoint));
+  const int exact_limit = (options_.upright ? kExactUprightWindow : kExactRotatedWindow) * n;
+  if (!options_.exact_windows && side >= exact_limit) {
+    sample_patch_from_pyramid(keypoint, side, work);
+    return;
+  }
   WindowSampler sampler(image_, keypoint, side, options_.upright);
   if (side < n) {
     // Only keypoints of other detectors are this small; OpenCV enlarges their window.
@@ -514,9 +561,73 @@ void IntegralImage::assign(const cv::Mat& gray8) {
   }
 }
 
+// Each patch pixel as the mean of 2 x 2 bilinear samples, at the centres of the quarters of its
+// cell, of the pyramid level whose pixels are at most half the cell's side: an approximation of
+// the mean of the cell's (cell side)^2 window samples at a cost independent of the scale.
+void Extractor::sample_patch_from_pyramid(const cv::KeyPoint& keypoint, int side,
+                                          PatchWorkspace& work) const {
+  constexpr int n = kPatch + 1;
+  const double cell = static_cast<double>(side) / n;
+  int level = 0;
+  while (level + 1 < static_cast<int>(pyramid_.size()) && (2 << level) <= cell / 2) ++level;
+  const cv::Mat& image = pyramid_[level];
+  const double unit = 1 << level;
+  // Window sample (i, j) lies at origin + i * down + j * across in the image; a point t of the
+  // cells' coordinates lies at sample t - 1/2.
+  double origin_x, origin_y, down_x, down_y, across_x, across_y;
+  const float offset = -static_cast<float>(side - 1) / 2;
+  if (options_.upright) {
+    origin_x = cvRound(keypoint.pt.x + offset);
+    origin_y = cvRound(keypoint.pt.y - offset);
+    down_x = 1, down_y = 0, across_x = 0, across_y = -1;
+  } else {
+    const float radians = keypoint.angle * static_cast<float>(CV_PI / 180);
+    const float sin_dir = -std::sin(radians), cos_dir = std::cos(radians);
+    origin_x = keypoint.pt.x + offset * cos_dir + offset * sin_dir;
+    origin_y = keypoint.pt.y - offset * sin_dir + offset * cos_dir;
+    down_x = sin_dir, down_y = cos_dir, across_x = cos_dir, across_y = -sin_dir;
+  }
+  const double centre = (unit - 1) / 2;
+  const int last_col = image.cols - 1, last_row = image.rows - 1;
+  auto sample = [&](double x, double y) {
+    // Level pixel u covers image pixels [unit * u, unit * (u + 1)).
+    const double u = std::clamp((x - centre) / unit, 0.0, static_cast<double>(last_col));
+    const double v = std::clamp((y - centre) / unit, 0.0, static_cast<double>(last_row));
+    const int iu = std::min(static_cast<int>(u), std::max(last_col - 1, 0));
+    const int iv = std::min(static_cast<int>(v), std::max(last_row - 1, 0));
+    const float a = static_cast<float>(u - iu), b = static_cast<float>(v - iv);
+    const unsigned char* p = image.ptr<unsigned char>(iv) + iu;
+    const std::size_t right = last_col > 0 ? 1 : 0, below = last_row > 0 ? image.step : 0;
+    return p[0] * (1.f - a) * (1.f - b) + p[right] * a * (1.f - b) + p[below] * (1.f - a) * b +
+           p[below + right] * a * b;
+  };
+  work.patch.create(n, n, CV_8U);
+  for (int p = 0; p < n; ++p)
+    for (int q = 0; q < n; ++q) {
+      float total = 0.0f;
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) {
+          const double i = (p + (a + 0.5) / 2) * cell - 0.5, j = (q + (b + 0.5) / 2) * cell - 0.5;
+          total += sample(origin_x + i * down_x + j * across_x, origin_y + i * down_y + j * across_y);
+        }
+      work.patch.at<unsigned char>(p, q) = cv::saturate_cast<unsigned char>(total / 4);
+    }
+}
+
 void Extractor::set_image(const cv::Mat& gray8) {
   image_ = gray8;
   integral_.assign(gray8);
+  pyramid_.resize(1);
+  pyramid_[0] = gray8;
+  if (options_.exact_windows) return;
+  // Levels of 2, 4 and 8 pixels for the windows of large keypoints.
+  for (int level = 1; level <= 3; ++level) {
+    const cv::Mat below = pyramid_[level - 1];  // a header: emplace_back may move the vector
+    if (below.cols < 2 || below.rows < 2) break;
+    pyramid_.emplace_back();
+    cv::resize(below, pyramid_.back(), cv::Size(below.cols / 2, below.rows / 2), 0, 0,
+               cv::INTER_AREA);
+  }
 }
 
 void Extractor::detect(double threshold, std::vector<cv::KeyPoint>& keypoints) {

@@ -20,6 +20,11 @@ struct Options {
   bool extended = false;
   // Work is split over OpenCV's thread pool (no threads are started per call).
   int threads = 1;
+  // OpenCV samples every pixel of a keypoint's descriptor window, (20 + 1) * 1.2 * size / 9
+  // pixels wide: exact, but a large keypoint costs as much as a hundred small ones. false
+  // samples windows of 63 pixels and more (keypoints from size 23; upright: 84 pixels, size 30)
+  // on a pyramid level instead.
+  bool exact_windows = false;
 };
 
 // Integral image in unsigned 32-bit arithmetic: a box sum is a difference of four entries, and
@@ -90,9 +95,12 @@ class Extractor {
 
  private:
   void sample_patch(const cv::KeyPoint& keypoint, PatchWorkspace& work) const;
+  void sample_patch_from_pyramid(const cv::KeyPoint& keypoint, int side,
+                                 PatchWorkspace& work) const;
 
   Options options_;
   cv::Mat image_;
+  std::vector<cv::Mat> pyramid_;  // the image, then halved by area averaging
   IntegralImage integral_;
   std::vector<float> responses_;
   std::vector<std::vector<cv::KeyPoint>> found_;

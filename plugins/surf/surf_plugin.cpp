@@ -94,6 +94,7 @@ bearnav::Plugin* create_surf(const nlohmann::json& values) {
   options.upright = params.boolean("upright");
   options.extended = params.boolean("extended");
   options.threads = params.integer_in("threads", 1, 16);
+  options.exact_windows = params.boolean("exact_windows");
   const int max_features = params.integer_in("max_features", 0, 1000000);
   return new SurfFrontend(options, max_features);
 }
@@ -113,8 +114,10 @@ const bearnav::PluginDescriptor kSurfDescriptor{
       "layers": 3,
       "upright": false,
       "extended": false,
-      "max_features": 0,
-      "threads": 1
+      "max_features": 0,      // bearnav's addition: keep the strongest, adapting the threshold
+      "threads": 1,           // chunks of work on OpenCV's thread pool
+      "exact_windows": false  // true: sample descriptor windows of large keypoints pixel by
+                              // pixel as OpenCV does (slower); false: on a pyramid level
     })",
     &create_surf,
 };

@@ -54,11 +54,11 @@ double percentile(std::vector<double> values, double fraction) {
 }
 
 void check_variant(const bearnav::test::ReferenceImage& image, const ReferenceFeatures& reference,
-                   const Variant& variant) {
+                   const Variant& variant, bool exact_windows) {
   auto surf = bearnav::test::build_registry().create_as<bearnav::FeatureFrontend>(
       "surf", bearnav::PluginKind::Feature,
       {{"hessian_threshold", 400}, {"octaves", 4}, {"layers", 3}, {"upright", variant.upright},
-       {"extended", variant.extended}});
+       {"extended", variant.extended}, {"exact_windows", exact_windows}});
   std::vector<cv::KeyPoint> ours;
   cv::Mat descriptors;
   surf->detect_and_compute(image.image, ours, descriptors);
@@ -73,7 +73,7 @@ void check_variant(const bearnav::test::ReferenceImage& image, const ReferenceFe
     by_cell.emplace(std::make_pair(cvFloor(ours[k].pt.x), cvFloor(ours[k].pt.y)), k);
 
   int located = 0, found = 0, response_off = 0, sign_off = 0;
-  std::vector<double> distances, angle_errors;
+  std::vector<double> distances, large_distances, angle_errors;
   for (int r = 0; r < static_cast<int>(reference.keypoints.size()); ++r) {
     const cv::KeyPoint& expected = reference.keypoints[r];
     const int k = nearest_match(expected, ours, by_cell);
@@ -87,18 +87,23 @@ void check_variant(const bearnav::test::ReferenceImage& image, const ReferenceFe
     if (!response_ok || !sign_ok) continue;
     ++found;
     distances.push_back(cv::norm(descriptors.row(k), reference.descriptors.row(r), cv::NORM_L2));
+    // Windows of 63 px and more (84 upright) are sampled on a pyramid level unless exact_windows
+    // is set.
+    if (expected.size >= (variant.upright ? 30 : 23)) large_distances.push_back(distances.back());
     const double turn = std::abs(ours[k].angle - expected.angle);
     angle_errors.push_back(std::min(turn, 360.0 - turn));
   }
   const double n = static_cast<double>(reference.keypoints.size());
   const double median = percentile(distances, 0.5);
   std::printf(
-      "[surf conformance] %-22s %-13s reference %4zu ours %4zu  found %5.1f%% (located %5.1f%%, "
-      "response >5%% off %d, sign differs %d)  descriptor L2 median %.4f p90 %.4f  angle error "
-      "median %.2f p90 %.2f deg\n",
-      image.name.c_str(), variant.suffix, reference.keypoints.size(), ours.size(),
-      100.0 * found / n, 100.0 * located / n, response_off, sign_off, median,
-      percentile(distances, 0.9), percentile(angle_errors, 0.5), percentile(angle_errors, 0.9));
+      "[surf conformance] %-22s %-13s %-9s reference %4zu ours %4zu  found %5.1f%% (located "
+      "%5.1f%%, response >5%% off %d, sign differs %d)  descriptor L2 median %.4f p90 %.4f, "
+      "large: %zu, median %.4f p90 %.4f  angle error median %.2f p90 %.2f deg\n",
+      image.name.c_str(), variant.suffix, exact_windows ? "exact" : "pyramid",
+      reference.keypoints.size(), ours.size(), 100.0 * found / n, 100.0 * located / n,
+      response_off, sign_off, median, percentile(distances, 0.9), large_distances.size(),
+      percentile(large_distances, 0.5), percentile(large_distances, 0.9),
+      percentile(angle_errors, 0.5), percentile(angle_errors, 0.9));
   EXPECT_GE(found, 0.95 * n) << image.name << " " << variant.suffix;
   EXPECT_LT(median, 0.05) << image.name << " " << variant.suffix;
   // Extra keypoints would make the count differ from OpenCV's at the same threshold.
@@ -107,13 +112,18 @@ void check_variant(const bearnav::test::ReferenceImage& image, const ReferenceFe
     for (const auto& keypoint : ours) ASSERT_EQ(keypoint.angle, 270.0f);
 }
 
-TEST(SurfConformance, MatchesOpenCvOnTheReferenceImages) {
+void check_all(bool exact_windows) {
   BEARNAV_REQUIRE_OPENCV_REFERENCE(dir);
   for (const auto& image : bearnav::test::reference_images(dir))
     for (const Variant& variant : kVariants) {
       SCOPED_TRACE(image.name + " " + variant.suffix);
-      check_variant(image, bearnav::test::read_reference(dir, image.name, variant.suffix), variant);
+      check_variant(image, bearnav::test::read_reference(dir, image.name, variant.suffix), variant,
+                    exact_windows);
     }
 }
+
+TEST(SurfConformance, MatchesOpenCvOnTheReferenceImages) { check_all(false); }
+
+TEST(SurfConformance, ExactWindowsMatchOpenCvOnTheReferenceImages) { check_all(true); }
 
 }  // namespace
