@@ -157,6 +157,8 @@ std::shared_ptr<FeaturePipeline> make_pipeline(const Config& config,
   if (!descriptor->can_describe())
     throw Error(config.origin() + ": /feature/descriptor/name: '" + descriptor_spec.name +
                 "' only detects keypoints; name a descriptor (for example brief, orb or surf)");
+  // A detector trimming to a feature count must not spend it on keypoints the descriptor drops.
+  if (descriptor != detector) detector->set_detection_border(descriptor->descriptor_border());
   return std::make_shared<FeaturePipeline>(detector, descriptor, detector_spec.name,
                                            descriptor_spec.name);
 }

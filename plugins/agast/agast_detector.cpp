@@ -1,6 +1,7 @@
 // AGAST corners (Mair et al. 2010) through OpenCV, with the threshold adapted from frame to frame
 // so that the count settles near `max_features`, as the original teach-and-repeat system did: a
 // fixed threshold yields thousands of corners on a sunny day and a handful at dusk.
+#include <algorithm>
 #include <cmath>
 #include <opencv2/features2d.hpp>
 
@@ -18,7 +19,11 @@ class AgastDetector final : public bearnav::FeatureFrontend {
  public:
   AgastDetector(cv::Ptr<cv::AgastFeatureDetector> agast, bearnav::AdaptiveThreshold threshold,
                 int border)
-      : agast_(std::move(agast)), threshold_(threshold), border_(border) {}
+      : agast_(std::move(agast)),
+        initial_threshold_(threshold),
+        threshold_(threshold),
+        configured_border_(border),
+        border_(border) {}
 
   bool can_detect() const override { return true; }
   bool can_describe() const override { return false; }
@@ -32,9 +37,16 @@ class AgastDetector final : public bearnav::FeatureFrontend {
     threshold_.update_and_trim(keypoints);
   }
 
+  // The descriptor's border widens the configured one, never narrows it.
+  void set_detection_border(int pixels) override { border_ = std::max(configured_border_, pixels); }
+
+  void reset() override { threshold_ = initial_threshold_; }
+
  private:
   cv::Ptr<cv::AgastFeatureDetector> agast_;
+  bearnav::AdaptiveThreshold initial_threshold_;
   bearnav::AdaptiveThreshold threshold_;
+  int configured_border_;
   int border_;
 };
 

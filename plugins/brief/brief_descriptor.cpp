@@ -53,6 +53,8 @@ class BriefDescriptor final : public bearnav::FeatureFrontend {
     return {cv::NORM_HAMMING, CV_8U, bytes_};
   }
 
+  int descriptor_border() const override { return border_; }
+
  private:
   void drop_keypoints_near_border(const cv::Size& size, std::vector<cv::KeyPoint>& keypoints) const {
     const auto outside = [&](const cv::KeyPoint& keypoint) {

@@ -1,0 +1,1 @@
+bearnav_add_plugin(NAME star SOURCES star_detector.cpp)
