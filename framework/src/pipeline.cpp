@@ -31,6 +31,11 @@ std::string FeaturePipeline::name() const {
   return detector_ == descriptor_ ? detector_name_ : detector_name_ + "+" + descriptor_name_;
 }
 
+void FeaturePipeline::reset() const {
+  detector_->reset();
+  if (descriptor_ != detector_) descriptor_->reset();
+}
+
 Features FeaturePipeline::extract(const cv::Mat& image, ExtractTiming* timing) const {
   const cv::Mat gray = to_gray(image);
   Features features;
@@ -101,7 +106,9 @@ AlignResult Aligner::align(const cv::Mat& map_image, const cv::Mat& view_image) 
                 std::to_string(view_image.rows) +
                 " rows); the map and the view must come from the same camera");
   ExtractTiming map_timing, view_timing;
+  pipeline_->reset();
   Features map = pipeline_->extract(map_image, &map_timing);
+  pipeline_->reset();
   Features view = pipeline_->extract(view_image, &view_timing);
   AlignResult result = align(map, view, view_image.size());
   result.map_features = std::move(map);

@@ -55,6 +55,28 @@ TEST(Align, BuiltInSyntheticPairIsRecovered) {
   EXPECT_NEAR(result.vote.shift_px, -29, 2.0);
 }
 
+// The bench extracts every image with a fresh pipeline; align must give each image the same
+// features, whatever image the pipeline saw before (here a rich map image that raises AGAST's
+// adaptive threshold far above where a dim view needs it).
+TEST(Align, EachImageIsExtractedAsByAFreshPipeline) {
+  const Config config = Config::from_json(
+      {{"feature", {{"detector", {{"name", "agast"}, {"params", {{"threshold", 5}, {"max_features", 300}}}}},
+                    {"descriptor", "brief"}}}},
+      "test config");
+  const Aligner aligner = make_aligner(config, test::build_registry());
+  const cv::Mat map = procedural_texture({640, 480}, 3);
+  cv::Mat view;
+  procedural_texture({640, 480}, 4).convertTo(view, CV_8U, 0.3, 60.0);
+  for (int run = 0; run < 2; ++run) {
+    const AlignResult result = aligner.align(map, view);
+    const Features fresh = make_pipeline(config, test::build_registry())->extract(view);
+    ASSERT_EQ(result.view_features.keypoints.size(), fresh.keypoints.size()) << "run " << run;
+    EXPECT_EQ(cv::norm(result.view_features.descriptors, fresh.descriptors, cv::NORM_HAMMING), 0);
+    const Features fresh_map = make_pipeline(config, test::build_registry())->extract(map);
+    EXPECT_EQ(result.map_features.keypoints.size(), fresh_map.keypoints.size()) << "run " << run;
+  }
+}
+
 TEST(Align, DifferentHeightsAreRefused) {
   const cv::Mat a = procedural_texture({320, 240}, 1), b = procedural_texture({320, 200}, 1);
   EXPECT_THROW(aligner_for("orb", "orb").align(a, b), Error);

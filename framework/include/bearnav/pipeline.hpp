@@ -30,8 +30,11 @@ class BEARNAV_API FeaturePipeline {
                   std::shared_ptr<FeatureFrontend> descriptor, std::string detector_name,
                   std::string descriptor_name);
 
-  // Accepts greyscale or BGR; converts to 8-bit greyscale first.
+  // Accepts greyscale or BGR; converts to 8-bit greyscale first. Plugins may carry state from one
+  // image to the next (an adaptive threshold), as a live teach or repeat wants.
   Features extract(const cv::Mat& image, ExtractTiming* timing = nullptr) const;
+  // Forgets that state, so that the next image is extracted as by a fresh pipeline.
+  void reset() const;
   DescriptorInfo descriptor_info() const { return descriptor_->descriptor_info(); }
   // "agast+brief", or "orb" when one plugin does both.
   std::string name() const;
@@ -76,7 +79,9 @@ class BEARNAV_API Aligner {
   Aligner(std::shared_ptr<const FeaturePipeline> pipeline, MatchingParams matching,
           std::shared_ptr<VotingStrategy> voting);
 
-  // Throws Error when the images differ in height (their rows would not correspond).
+  // Each image is extracted as by a fresh pipeline (the pipeline is reset before each), as the
+  // bench extracts every image, so that both give one estimate for one pair. Throws Error when
+  // the images differ in height (their rows would not correspond).
   AlignResult align(const cv::Mat& map_image, const cv::Mat& view_image) const;
   // For maps whose features were computed earlier; the timing has no extraction part.
   AlignResult align(const Features& map, const Features& view, const cv::Size& image_size) const;
