@@ -587,31 +587,50 @@ void Extractor::sample_patch_from_pyramid(const cv::KeyPoint& keypoint, int side
     origin_y = keypoint.pt.y - offset * sin_dir + offset * cos_dir;
     down_x = sin_dir, down_y = cos_dir, across_x = cos_dir, across_y = -sin_dir;
   }
-  const double centre = (unit - 1) / 2;
+  // Sample (r, c) of the 2n x 2n grid of quarter-cell centres lies at window sample
+  // (r + 1/2) * cell / 2 - 1/2 down and likewise across, and level pixel u covers image pixels
+  // [unit * u, unit * (u + 1)): level coordinates are linear in r and c.
+  const double centre = (unit - 1) / 2, half_cell = cell / 2;
+  const double start = 0.5 * half_cell - 0.5;
+  const double u0 = (origin_x + start * (down_x + across_x) - centre) / unit;
+  const double v0 = (origin_y + start * (down_y + across_y) - centre) / unit;
+  const double u_r = half_cell * down_x / unit, u_c = half_cell * across_x / unit;
+  const double v_r = half_cell * down_y / unit, v_c = half_cell * across_y / unit;
   const int last_col = image.cols - 1, last_row = image.rows - 1;
-  auto sample = [&](double x, double y) {
-    // Level pixel u covers image pixels [unit * u, unit * (u + 1)).
-    const double u = std::clamp((x - centre) / unit, 0.0, static_cast<double>(last_col));
-    const double v = std::clamp((y - centre) / unit, 0.0, static_cast<double>(last_row));
-    const int iu = std::min(static_cast<int>(u), std::max(last_col - 1, 0));
-    const int iv = std::min(static_cast<int>(v), std::max(last_row - 1, 0));
-    const float a = static_cast<float>(u - iu), b = static_cast<float>(v - iv);
-    const unsigned char* p = image.ptr<unsigned char>(iv) + iu;
-    const std::size_t right = last_col > 0 ? 1 : 0, below = last_row > 0 ? image.step : 0;
-    return p[0] * (1.f - a) * (1.f - b) + p[right] * a * (1.f - b) + p[below] * (1.f - a) * b +
-           p[below + right] * a * b;
-  };
-  work.patch.create(n, n, CV_8U);
-  for (int p = 0; p < n; ++p)
-    for (int q = 0; q < n; ++q) {
-      float total = 0.0f;
-      for (int a = 0; a < 2; ++a)
-        for (int b = 0; b < 2; ++b) {
-          const double i = (p + (a + 0.5) / 2) * cell - 0.5, j = (q + (b + 0.5) / 2) * cell - 0.5;
-          total += sample(origin_x + i * down_x + j * across_x, origin_y + i * down_y + j * across_y);
-        }
-      work.patch.at<unsigned char>(p, q) = cv::saturate_cast<unsigned char>(total / 4);
+  const int grid = 2 * n - 1;
+  bool inside = last_col > 0 && last_row > 0;
+  for (int corner = 0; corner < 4 && inside; ++corner) {
+    const double u = u0 + (corner & 1) * grid * u_r + (corner >> 1) * grid * u_c;
+    const double v = v0 + (corner & 1) * grid * v_r + (corner >> 1) * grid * v_c;
+    inside = u >= 0.0 && v >= 0.0 && u < last_col && v < last_row;
+  }
+  const std::size_t stride = image.step;
+  std::array<float, 4 * n * n> samples{};
+  for (int r = 0; r <= grid; ++r) {
+    float* out = samples.data() + r * 2 * n;
+    for (int c = 0; c <= grid; ++c) {
+      double u = u0 + r * u_r + c * u_c, v = v0 + r * v_r + c * v_c;
+      if (!inside) {
+        u = std::clamp(u, 0.0, std::max(last_col - 1e-9, 0.0));
+        v = std::clamp(v, 0.0, std::max(last_row - 1e-9, 0.0));
+      }
+      const int iu = static_cast<int>(u), iv = static_cast<int>(v);
+      const float a = static_cast<float>(u - iu), b = static_cast<float>(v - iv);
+      const unsigned char* p = image.data + iv * stride + iu;
+      const std::size_t right = iu < last_col ? 1 : 0, below = iv < last_row ? stride : 0;
+      out[c] = p[0] * (1.f - a) * (1.f - b) + p[right] * a * (1.f - b) +
+               p[below] * (1.f - a) * b + p[below + right] * a * b;
     }
+  }
+  work.patch.create(n, n, CV_8U);
+  for (int p = 0; p < n; ++p) {
+    const float* top = samples.data() + 2 * p * 2 * n;
+    const float* bottom = top + 2 * n;
+    unsigned char* row = work.patch.ptr<unsigned char>(p);
+    for (int q = 0; q < n; ++q)
+      row[q] = cv::saturate_cast<unsigned char>(
+          (top[2 * q] + top[2 * q + 1] + bottom[2 * q] + bottom[2 * q + 1]) / 4);
+  }
 }
 
 void Extractor::set_image(const cv::Mat& gray8) {
