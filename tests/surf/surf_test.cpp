@@ -406,6 +406,37 @@ TEST(SurfFrontend, MaxFeaturesSettlesOnTheTarget) {
   EXPECT_GE(counts.back(), 240u);
 }
 
+// A descriptor's border passed by the pipeline is honoured before trimming to max_features, and
+// reset() starts the adaptive threshold over, so that an image gives what a fresh frontend gives.
+TEST(SurfFrontend, HonoursTheDetectionBorderAndResets) {
+  const cv::Mat rich = synthetic_scene();
+  cv::Mat dim;
+  rich.convertTo(dim, CV_8U, 0.2, 90.0);
+  auto surf = make_surf({{"hessian_threshold", 1}, {"max_features", 200}});
+  surf->set_detection_border(60);
+  std::vector<cv::KeyPoint> keypoints;
+  surf->detect(rich, keypoints);
+  ASSERT_EQ(keypoints.size(), 200u);
+  // As BRIEF tests it: the rounded position.
+  for (const auto& kp : keypoints) {
+    EXPECT_GE(std::min(cvRound(kp.pt.x), cvRound(kp.pt.y)), 60);
+    EXPECT_LT(cvRound(kp.pt.x), rich.cols - 60);
+    EXPECT_LT(cvRound(kp.pt.y), rich.rows - 60);
+  }
+  std::vector<cv::KeyPoint> carried, after_reset, fresh;
+  surf->detect(dim, carried);
+  surf->reset();
+  surf->detect(rich, keypoints);
+  surf->reset();
+  surf->detect(dim, after_reset);
+  auto fresh_surf = make_surf({{"hessian_threshold", 1}, {"max_features", 200}});
+  fresh_surf->set_detection_border(60);
+  fresh_surf->detect(dim, fresh);
+  EXPECT_LT(carried.size(), fresh.size());  // the rich image's threshold is too high for the dim one
+  ASSERT_EQ(after_reset.size(), fresh.size());
+  for (std::size_t k = 0; k < fresh.size(); ++k) EXPECT_EQ(after_reset[k].pt, fresh[k].pt);
+}
+
 TEST(SurfFrontend, DescribesKeypointsOfAnotherDetector) {
   const cv::Mat image = synthetic_scene();
   std::vector<cv::KeyPoint> keypoints = {cv::KeyPoint(100.f, 120.f, 7.f), cv::KeyPoint(300.f, 200.f, 31.f),
