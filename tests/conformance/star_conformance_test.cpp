@@ -3,12 +3,14 @@
 // border, so ours are compared where BRIEF would keep them.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
 #include <tuple>
 
 #include "bearnav/features.hpp"
+#include "bearnav/synthetic.hpp"
 #include "reference_data.hpp"
 #include "test_support.hpp"
 
@@ -68,17 +70,17 @@ TEST(StarConformance, MatchesOpenCvOnTheReferenceImages) {
 
 // The border the pipeline passes from the descriptor is honoured.
 TEST(StarDetector, KeepsOutOfTheDetectionBorder) {
-  BEARNAV_REQUIRE_OPENCV_REFERENCE(dir);
-  const auto images = bearnav::test::reference_images(dir);
+  const cv::Mat image = bearnav::procedural_texture(cv::Size(640, 480), 5);
   auto star = bearnav::test::build_registry().create_as<bearnav::FeatureFrontend>(
       "star", bearnav::PluginKind::Feature, nlohmann::json::object());
   star->set_detection_border(100);
   std::vector<cv::KeyPoint> keypoints;
-  star->detect(images[0].image, keypoints);
+  star->detect(image, keypoints);
   ASSERT_FALSE(keypoints.empty());
   for (const auto& keypoint : keypoints) {
-    EXPECT_GE(keypoint.pt.x, 100);
-    EXPECT_LT(keypoint.pt.y, images[0].image.rows - 100);
+    EXPECT_GE(std::min(keypoint.pt.x, keypoint.pt.y), 100);
+    EXPECT_LT(keypoint.pt.x, image.cols - 100);
+    EXPECT_LT(keypoint.pt.y, image.rows - 100);
   }
 }
 
