@@ -28,6 +28,11 @@ std::string FeaturePipeline::name() const {
   return detector_ == descriptor_ ? detector_name_ : detector_name_ + "+" + descriptor_name_;
 }
 
+void FeaturePipeline::reset() const {
+  detector_->reset();
+  if (descriptor_ != detector_) descriptor_->reset();
+}
+
 Features FeaturePipeline::extract(const cv::Mat& image, ExtractTiming* timing) const {
   const cv::Mat gray = to_gray(image);
   Features features;
@@ -66,7 +71,9 @@ AlignResult Aligner::align(const cv::Mat& map_image, const cv::Mat& view_image) 
                 std::to_string(view_image.rows) +
                 " rows); the map and the view must come from the same camera");
   ExtractTiming map_timing, view_timing;
+  pipeline_->reset();
   Features map = pipeline_->extract(map_image, &map_timing);
+  pipeline_->reset();
   Features view = pipeline_->extract(view_image, &view_timing);
   AlignResult result = align(map, view, view_image.size());
   result.map_features = std::move(map);
@@ -122,6 +129,8 @@ std::shared_ptr<FeaturePipeline> make_pipeline(const Config& config,
   if (!descriptor->can_describe())
     throw Error(config.origin() + ": /feature/descriptor/name: '" + descriptor_spec.name +
                 "' only detects keypoints; name a descriptor (for example brief, orb or surf)");
+  // A detector trimming to a feature count must not spend it on keypoints the descriptor drops.
+  if (descriptor != detector) detector->set_detection_border(descriptor->descriptor_border());
   return std::make_shared<FeaturePipeline>(detector, descriptor, detector_spec.name,
                                            descriptor_spec.name);
 }
