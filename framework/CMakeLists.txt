@@ -4,14 +4,15 @@ add_library(bearnav::bearnav ALIAS bearnav)
 target_include_directories(bearnav PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_compile_definitions(bearnav
-  PUBLIC BOOST_DLL_USE_STD_FS
-  PRIVATE BEARNAV_VERSION="${PROJECT_VERSION}"
-          BEARNAV_PLUGIN_RELATIVE_DIR="bearnav/plugins")
+target_compile_definitions(bearnav PRIVATE
+  BOOST_DLL_USE_STD_FS
+  BEARNAV_VERSION="${PROJECT_VERSION}"
+  BEARNAV_PLUGIN_RELATIVE_DIR="bearnav/plugins")
 target_compile_options(bearnav PRIVATE -Wall -Wextra)
+# Boost.DLL serves the registry only, so users of the library never need Boost.
 target_link_libraries(bearnav
-  PUBLIC ${OpenCV_LIBS} nlohmann_json::nlohmann_json Boost::headers Eigen3::Eigen Threads::Threads
-         ${CMAKE_DL_LIBS})
+  PUBLIC ${OpenCV_LIBS} nlohmann_json::nlohmann_json
+  PRIVATE Boost::headers Threads::Threads ${CMAKE_DL_LIBS})
 target_include_directories(bearnav SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 set_target_properties(bearnav PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
@@ -23,12 +24,27 @@ target_compile_options(bearnav_cli PRIVATE -Wall -Wextra)
 target_compile_definitions(bearnav_cli PRIVATE BEARNAV_CLI_VERSION="${PROJECT_VERSION}")
 target_link_libraries(bearnav_cli PRIVATE bearnav)
 
-# The SDK: headers, library, CLI, the plugin helper and a CMake package.
-install(TARGETS bearnav bearnav_cli EXPORT bearnavTargets
-  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY include/bearnav DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(EXPORT bearnavTargets NAMESPACE bearnav:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bearnav)
+# Writes a plugin's manifest after it is linked (bearnav_add_plugin). It lives beside the plugins,
+# not in bin/, since it is a build step rather than a command.
+add_executable(bearnav_plugin_manifest tools/plugin_manifest.cpp)
+add_executable(bearnav::plugin_manifest ALIAS bearnav_plugin_manifest)
+target_compile_options(bearnav_plugin_manifest PRIVATE -Wall -Wextra)
+target_link_libraries(bearnav_plugin_manifest PRIVATE bearnav)
+set_target_properties(bearnav_plugin_manifest PROPERTIES
+  OUTPUT_NAME bearnav-plugin-manifest EXPORT_NAME plugin_manifest
+  RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/bearnav
+  INSTALL_RPATH "$ORIGIN/..")
+
+# The runtime (library and CLI) and the SDK (headers, the manifest tool, the plugin helper and a
+# CMake package) install as separate components, packaged as bearnav and bearnav-dev.
+install(TARGETS bearnav EXPORT bearnavTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime NAMELINK_COMPONENT sdk)
+install(TARGETS bearnav_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+install(TARGETS bearnav_plugin_manifest EXPORT bearnavTargets
+  RUNTIME DESTINATION ${CMAKE_INSTALL_LIBDIR}/bearnav COMPONENT sdk)
+install(DIRECTORY include/bearnav DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT sdk)
+install(EXPORT bearnavTargets NAMESPACE bearnav:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bearnav
+  COMPONENT sdk)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/bearnavConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/bearnavConfig.cmake
@@ -38,4 +54,4 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/bearnavConfigVersio
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/bearnavConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/bearnavConfigVersion.cmake
               cmake/BearnavPlugin.cmake
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bearnav)
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bearnav COMPONENT sdk)

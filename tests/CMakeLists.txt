@@ -13,10 +13,33 @@ target_compile_definitions(bearnav_test_support PUBLIC
   BEARNAV_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
   BEARNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# bearnav_add_test(NAME <name> SOURCES <files...> [LIBRARIES <targets...>])
+# bearnav_plugins_missing(<variable> <plugins...>): those of the plugins that this build does not
+# build (BEARNAV_PLUGINS chose a subset, or a folder lacked a dependency).
+function(bearnav_plugins_missing variable)
+  get_property(built GLOBAL PROPERTY BEARNAV_BUILT_PLUGINS)
+  set(missing "")
+  foreach(plugin ${ARGN})
+    if(NOT plugin IN_LIST built)
+      list(APPEND missing ${plugin})
+    endif()
+  endforeach()
+  set(${variable} ${missing} PARENT_SCOPE)
+endfunction()
+
+# bearnav_add_test(NAME <name> SOURCES <files...> [LIBRARIES <targets...>] [PLUGINS <names...>])
+# A suite that creates plugins by name depends on them, and is left out, saying so, when one of
+# them is not built.
 function(bearnav_add_test)
-  cmake_parse_arguments(ARG "" "NAME" "SOURCES;LIBRARIES" ${ARGN})
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;LIBRARIES;PLUGINS" ${ARGN})
+  bearnav_plugins_missing(missing ${ARG_PLUGINS})
+  if(missing)
+    message(STATUS "tests: ${ARG_NAME} left out; it needs plugins this build does not build: ${missing}")
+    return()
+  endif()
   add_executable(${ARG_NAME} ${ARG_SOURCES})
+  foreach(plugin ${ARG_PLUGINS})
+    add_dependencies(${ARG_NAME} bearnav_plugin_${plugin})
+  endforeach()
   target_link_libraries(${ARG_NAME} PRIVATE bearnav_test_support GTest::gtest_main ${ARG_LIBRARIES})
   gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()

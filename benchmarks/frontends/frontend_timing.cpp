@@ -81,12 +81,16 @@ double median(std::vector<double> values) {
 
 int main(int argc, char** argv) {
   bearnav::cli::Args args(
-      "bearnav frontend-timing [--repeats N] [--hessian-threshold T]",
+      "bearnav frontend-timing [--repeats N] [--hessian-threshold T] [--datasets DIR]",
       "Times feature extraction (detect + describe) per image for surf, upright surf, surf+brief, "
       "orb and agast+brief on 640x480, 1024x384 and 320x240 images, 1 and 2 threads; prints the "
       "median of N runs and the keypoint count. Frontends whose plugin is absent are skipped.");
   args.option("repeats", "N", "timed runs per case", "15")
-      .option("hessian-threshold", "T", "SURF's threshold (400 is the original system's)", "400");
+      .option("hessian-threshold", "T", "SURF's threshold (400 is the original system's)", "400")
+      .option("datasets", "DIR",
+              "the shared datasets, for real photographs; the default is where they sit beside a "
+              "checkout, for a run from its root",
+              "../shared/datasets");
   int repeats = 0;
   double hessian_threshold = 0;
   try {
@@ -100,7 +104,7 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  const fs::path datasets = fs::path(BEARNAV_SHARED_DIR) / "datasets";
+  const fs::path datasets = args.get("datasets");
   try {
     const auto images = test_images(datasets);
     const bearnav::Config base = bearnav::Config::builtin_default();

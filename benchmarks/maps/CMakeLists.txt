@@ -2,3 +2,4 @@
 # `bearnav-map-bench [--maps N] [--features N] [--dir DIR]`.
 add_executable(bearnav-map-bench map_load_bench.cpp)
 target_link_libraries(bearnav-map-bench PRIVATE bearnav)
+install(TARGETS bearnav-map-bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -48,9 +48,17 @@ int plugins_command(int argc, char** argv) {
     const PluginInfo& plugin = registry.find(args.get("name"));
     std::cout << plugin.name << " (" << to_string(plugin.kind) << " plugin, version "
               << plugin.version << ")\n"
-              << plugin.summary << "\nfile: " << plugin.file.string()
+              << plugin.summary << "\nfile: " << plugin.file.string() << "\nmanifest: "
+              << (plugin.manifest.empty() ? std::string("none (described by loading the file)")
+                                          : plugin.manifest.string())
+              << "\nbuilt against: plugin ABI " << plugin.abi_version << ", OpenCV "
+              << plugin.opencv_version << ", nlohmann-json " << plugin.json_version
+              << "\nmay differ between teach and repeat: "
+              << (plugin.tunable_params.empty() ? std::string("none") : join(plugin.tunable_params))
               << "\ndefault parameters:\n"
               << dedented(plugin.default_params_text) << "\n";
+    for (const auto& file : plugin.shadowed)
+      std::cout << "shadowed (never used): " << file.string() << "\n";
     return 0;
   }
 
@@ -61,6 +69,15 @@ int plugins_command(int argc, char** argv) {
               << std::setw(9) << plugin.version << plugin.file.string() << "\n";
   for (const auto& problem : registry.problems())
     std::cerr << "skipped " << problem.file.string() << ": " << problem.reason << "\n";
+  for (const auto& plugin : registry.plugins()) {
+    for (const auto& file : plugin.shadowed)
+      std::cerr << "duplicate: plugin '" << plugin.name << "' is also " << file.string()
+                << ", which is never used (" << plugin.file.string() << " comes first)\n";
+    if (plugin.manifest.empty())
+      std::cerr << "notice: " << plugin.file.string() << " has no manifest "
+                << plugin_manifest_path(plugin.file).filename().string()
+                << "; it was loaded in a child process to read its descriptor\n";
+  }
   if (registry.plugins().empty()) {
     std::cerr << "no plugins found; searched:";
     for (const auto& p : registry.search_path()) std::cerr << " " << p.string();

@@ -118,5 +118,9 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::cerr << "bearnav " << name << ": " << e.what() << "\n";
     return 3;
+  } catch (...) {
+    // A plugin may throw anything; the user still gets one line rather than terminate().
+    std::cerr << "bearnav " << name << ": an exception that is not a std::exception\n";
+    return 3;
   }
 }

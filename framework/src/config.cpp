@@ -172,6 +172,12 @@ PluginSpec Config::plugin(const std::string& pointer) const {
   });
 }
 
+std::vector<PluginSpec> Config::plugins() const {
+  std::vector<PluginSpec> specs;
+  for (const auto& pointer : kPluginSpecPointers) specs.push_back(plugin(pointer));
+  return specs;
+}
+
 Params Config::section(const std::string& pointer) const {
   const nlohmann::json::json_pointer at(pointer);
   if (!merged_.contains(at)) throw Error(origin_ + ": " + pointer + ": missing section");

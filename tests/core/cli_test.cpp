@@ -1,5 +1,8 @@
+#include <sys/stat.h>
+
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 
 #include "bearnav/synthetic.hpp"
 #include "test_support.hpp"
@@ -155,6 +158,82 @@ TEST_F(CliTest, FeaturesAreWrittenAsOpenCvYaml) {
   EXPECT_GT(keypoints.size(), 100u);
   EXPECT_EQ(descriptors.rows, static_cast<int>(keypoints.size()));
   EXPECT_EQ(descriptors.cols, 32);
+}
+
+
+int lines_containing(const std::string& text, const std::string& part) {
+  std::istringstream in(text);
+  int count = 0;
+  for (std::string line; std::getline(in, line);) count += line.find(part) != std::string::npos;
+  return count;
+}
+
+TEST_F(CliTest, AlignWithTheDefaultConfigLoadsOnlyThePluginsItNames) {
+  std::string output;
+  const int status =
+      test::run_command("LD_DEBUG=libs " + (test::bin_dir() / "bearnav").string() + " align", &output);
+  ASSERT_EQ(status, 0) << output;
+  EXPECT_GT(lines_containing(output, "calling init: "), 0) << "LD_DEBUG printed nothing";
+  EXPECT_GT(lines_containing(output, "bearnav_orb.so"), 0) << output;
+  EXPECT_GT(lines_containing(output, "bearnav_histogram.so"), 0) << output;
+  // Cyclone DDS is the ros2 plugin's dependency; the simulator is not named either.
+  EXPECT_EQ(lines_containing(output, "libddsc"), 0);
+  EXPECT_EQ(lines_containing(output, "bearnav_ros2.so"), 0);
+  EXPECT_EQ(lines_containing(output, "bearnav_sim.so"), 0);
+}
+
+TEST_F(CliTest, APluginThatCrashesWhileLoadingBreaksOnlyConfigsNamingIt) {
+  std::filesystem::create_directories(path("plugins"));
+  std::filesystem::copy_file(std::string(BEARNAV_FIXTURE_PLUGIN_DIR) + "/bearnav_crash_at_load.so",
+                             path("plugins/bearnav_crash_at_load.so"));
+  ASSERT_EQ(::mkfifo(path("plugins/bearnav_fifo.so").c_str(), 0600), 0);
+  const std::string file = config("crash.json", R"({"plugin_paths": ["plugins"]})");
+  const Outcome list = bearnav("plugins --config " + file);
+  EXPECT_EQ(list.status, 0) << list.output;
+  EXPECT_NE(list.output.find("\nhistogram "), std::string::npos) << list.output;
+  EXPECT_NE(list.output.find("skipped " + path("plugins/bearnav_crash_at_load.so") +
+                             ": crashed while being loaded (signal 11, Segmentation fault)"),
+            std::string::npos)
+      << list.output;
+  EXPECT_NE(list.output.find("skipped " + path("plugins/bearnav_fifo.so") +
+                             ": not a regular file (a FIFO); it is never opened"),
+            std::string::npos)
+      << list.output;
+  EXPECT_EQ(bearnav("align --config " + file).status, 0);
+  const std::string naming = config(
+      "naming.json", R"({"plugin_paths": ["plugins"], "voting": {"name": "crash_at_load"}})");
+  expect_one_line_error(bearnav("align --config " + naming),
+                        naming + ": /voting/name: plugin 'crash_at_load': " +
+                            path("plugins/bearnav_crash_at_load.so") + ": crashed while being loaded");
+}
+
+TEST_F(CliTest, APluginFoundTwiceIsReportedAndWarnedAboutWhenUsed) {
+  std::filesystem::create_directories(path("plugins"));
+  const std::filesystem::path shipped = BEARNAV_TEST_PLUGIN_DIR;
+  for (const char* file : {"bearnav_histogram.so", "bearnav_histogram.json"})
+    std::filesystem::copy_file(shipped / file, path("plugins") + "/" + file);
+  const std::string file = config("twice.json", R"({"plugin_paths": ["plugins"]})");
+  const Outcome list = bearnav("plugins --config " + file);
+  EXPECT_EQ(list.status, 0) << list.output;
+  EXPECT_NE(list.output.find("duplicate: plugin 'histogram' is also " +
+                             (shipped / "bearnav_histogram.so").string() + ", which is never used"),
+            std::string::npos)
+      << list.output;
+  const Outcome align = bearnav("align --config " + file);
+  EXPECT_EQ(align.status, 0) << align.output;
+  EXPECT_NE(align.output.find("bearnav: warning: plugin 'histogram' is found more than once on the "
+                              "search path; using " + path("plugins/bearnav_histogram.so")),
+            std::string::npos)
+      << align.output;
+}
+
+TEST_F(CliTest, AFactoryThrowingANonStandardExceptionIsOneLine) {
+  const std::string file = config("foreign.json", std::string(R"({"plugin_paths": [")") +
+                                                      BEARNAV_FIXTURE_PLUGIN_DIR +
+                                                      R"("], "robot": "foreign_exception"})");
+  expect_one_line_error(bearnav("teach --config " + file + " --map " + path("map")),
+                        file + ": /robot/name: plugin 'foreign_exception' failed to start: its "
+                               "factory threw an exception that is not a std::exception");
 }
 
 }  // namespace

@@ -1,2 +1,3 @@
-bearnav_add_test(NAME engine_test SOURCES fake_robot.cpp teach_test.cpp repeat_test.cpp)
-bearnav_add_test(NAME closed_loop_test SOURCES closed_loop_test.cpp)
+bearnav_add_test(NAME engine_test SOURCES fake_robot.cpp teach_test.cpp repeat_test.cpp
+  PLUGINS orb agast brief histogram)
+bearnav_add_test(NAME closed_loop_test SOURCES closed_loop_test.cpp PLUGINS sim orb histogram)

@@ -2,6 +2,8 @@
 # makes stored maps portable between machines, and the plugin's shared object does not export it.
 bearnav_add_test(NAME test_frontends
   SOURCES frontend_test_util.cpp brief_test.cpp brief_pattern_test.cpp agast_test.cpp
-          orb_test.cpp params_test.cpp shift_test.cpp ${PROJECT_SOURCE_DIR}/plugins/brief/brief_pattern.cpp)
-target_include_directories(test_frontends PRIVATE ${PROJECT_SOURCE_DIR}/plugins/brief)
-add_dependencies(test_frontends bearnav_plugin_orb bearnav_plugin_agast bearnav_plugin_brief)
+          orb_test.cpp params_test.cpp shift_test.cpp ${PROJECT_SOURCE_DIR}/plugins/brief/brief_pattern.cpp
+  PLUGINS orb agast brief histogram)
+if(TARGET test_frontends)
+  target_include_directories(test_frontends PRIVATE ${PROJECT_SOURCE_DIR}/plugins/brief)
+endif()

@@ -1,1 +1,1 @@
-bearnav_add_test(NAME map_test SOURCES map_test.cpp)
+bearnav_add_test(NAME map_test SOURCES map_test.cpp PLUGINS orb)

@@ -20,7 +20,4 @@ idlc_generate(TARGET bearnav_ros2_test_msgs
   NO_TYPE_INFO)
 
 bearnav_add_test(NAME ros2_tests SOURCES ros2_robot_test.cpp
-  LIBRARIES bearnav_ros2_test_msgs CycloneDDS::ddsc)
-if(TARGET bearnav_plugin_ros2)
-  add_dependencies(ros2_tests bearnav_plugin_ros2)
-endif()
+  LIBRARIES bearnav_ros2_test_msgs CycloneDDS::ddsc PLUGINS ros2)

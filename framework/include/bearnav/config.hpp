@@ -30,6 +30,8 @@ class BEARNAV_API Config {
   const std::string& origin() const { return origin_; }
 
   PluginSpec plugin(const std::string& pointer) const;
+  // Every plugin the config names (frontends, voting, robot, ...), in a fixed order.
+  std::vector<PluginSpec> plugins() const;
   // Readers for a section, e.g. section("/matching").positive_number("ratio").
   Params section(const std::string& pointer) const;
   // plugin_paths, relative entries resolved against the config file's folder.

@@ -1,5 +1,6 @@
 #pragma once
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -10,6 +11,8 @@
 
 namespace bearnav {
 
+// What a plugin's manifest says about it. Everything here is known without opening its shared
+// object.
 struct PluginInfo {
   std::string name;
   PluginKind kind = PluginKind::Feature;
@@ -17,27 +20,52 @@ struct PluginInfo {
   std::string summary;
   nlohmann::json default_params;
   std::string default_params_text;  // as the plugin wrote it, with its comments
+  std::vector<std::string> tunable_params;
+  int abi_version = 0;
+  std::string opencv_version;  // what the plugin was compiled against
+  std::string json_version;
   std::filesystem::path file;
+  // bearnav_<name>.json beside the file; empty when it has none and the description was read by
+  // loading the file in a child process.
+  std::filesystem::path manifest;
+  // Files of the same name later on the search path; they are never used.
+  std::vector<std::filesystem::path> shadowed;
 };
 
-// A file on the search path that looked like a plugin but could not be used, and why.
+// A file on the search path that looked like a plugin but cannot be used, and why.
 struct PluginProblem {
   std::filesystem::path file;
   std::string name;  // taken from the file name, so a config naming it gets the real reason
   std::string reason;
 };
 
-// Finds plugins on a search path (files named bearnav_<name>.so), loads each once, and creates
-// objects from them. Every object created keeps its shared library loaded until it is destroyed,
-// even if the registry goes away first.
+// The manifest that describes `library`: bearnav_<name>.json beside bearnav_<name>.so.
+BEARNAV_API std::filesystem::path plugin_manifest_path(const std::filesystem::path& library);
+
+// Loads `library` in a child process (so a plugin that crashes or hangs while loading harms only
+// that child), reads its descriptor and build information and returns them as a manifest.
+// Throws Error saying why no manifest can be made (not a plugin, another plugin ABI, a crash).
+// This is what the build writes beside every plugin, and what the registry does for a plugin
+// that has no manifest.
+BEARNAV_API nlohmann::json probe_plugin_manifest(const std::filesystem::path& library);
+
+// Finds plugins on a search path (files named bearnav_<name>.so) and describes them from their
+// manifests; a shared object is opened only when an object is created from it. Every object
+// created keeps its shared library loaded until it is destroyed, even if the registry goes away
+// first.
 class BEARNAV_API PluginRegistry {
  public:
-  // The build tree's plugin folder, the install prefix's, then BEARNAV_PLUGIN_PATH (colon-separated).
+  using WarningHandler = std::function<void(const std::string&)>;
+
+  // The plugin folder beside the framework library (the build tree's, the install prefix's or a
+  // deployed bundle's), then BEARNAV_PLUGIN_PATH (colon-separated).
   static std::vector<std::filesystem::path> default_search_path();
 
   // Directories are scanned; a file named directly must be a plugin. Earlier entries shadow later
-  // ones with the same name.
-  explicit PluginRegistry(const std::vector<std::filesystem::path>& search_path);
+  // ones with the same name. Warnings (a shadowed plugin being used, a plugin without a manifest
+  // being loaded) go to `warn`, by default to stderr.
+  explicit PluginRegistry(const std::vector<std::filesystem::path>& search_path,
+                          WarningHandler warn = {});
   ~PluginRegistry();
   PluginRegistry(PluginRegistry&&) noexcept;
   PluginRegistry& operator=(PluginRegistry&&) noexcept;
@@ -53,7 +81,9 @@ class BEARNAV_API PluginRegistry {
   const PluginInfo& find(const std::string& name) const;
 
   // Merges `params` over the plugin's defaults (unknown keys are a ParamError naming the nearest
-  // valid key) and calls its factory. ParamError pointers are relative to `params`.
+  // valid key), loads its shared object if this registry has not yet, and calls its factory.
+  // ParamError pointers are relative to `params`; anything else the factory throws becomes an
+  // Error.
   std::shared_ptr<Plugin> create(const std::string& name, PluginKind kind,
                                  const nlohmann::json& params) const;
 

@@ -29,7 +29,7 @@ const bearnav::PluginDescriptor descriptor{
     "always answers shift_px", R"({
       // the answer, in pixels
       "shift_px": 5})",
-    &create};
+    &create, R"(["shift_px"])"};
 
 }  // namespace
 
