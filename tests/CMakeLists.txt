@@ -13,9 +13,9 @@ target_compile_definitions(bearnav_test_support PUBLIC
   BEARNAV_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
   BEARNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# bearnav_plugins_missing(<variable> <plugins...>): those of the plugins that this build does not
-# build (BEARNAV_PLUGINS chose a subset, or a folder lacked a dependency).
-function(bearnav_plugins_missing variable)
+# bearnav_tests_can_run(<variable> <test> <plugins...>): whether this build builds all of the
+# plugins (BEARNAV_PLUGINS may choose a subset, a folder may lack a dependency); says so if not.
+function(bearnav_tests_can_run variable test)
   get_property(built GLOBAL PROPERTY BEARNAV_BUILT_PLUGINS)
   set(missing "")
   foreach(plugin ${ARGN})
@@ -23,17 +23,20 @@ function(bearnav_plugins_missing variable)
       list(APPEND missing ${plugin})
     endif()
   endforeach()
-  set(${variable} ${missing} PARENT_SCOPE)
+  if(missing)
+    message(STATUS "tests: ${test} left out; it needs plugins this build does not build: ${missing}")
+    set(${variable} FALSE PARENT_SCOPE)
+  else()
+    set(${variable} TRUE PARENT_SCOPE)
+  endif()
 endfunction()
 
 # bearnav_add_test(NAME <name> SOURCES <files...> [LIBRARIES <targets...>] [PLUGINS <names...>])
-# A suite that creates plugins by name depends on them, and is left out, saying so, when one of
-# them is not built.
+# A suite that creates plugins by name depends on them, and is left out when one is not built.
 function(bearnav_add_test)
   cmake_parse_arguments(ARG "" "NAME" "SOURCES;LIBRARIES;PLUGINS" ${ARGN})
-  bearnav_plugins_missing(missing ${ARG_PLUGINS})
-  if(missing)
-    message(STATUS "tests: ${ARG_NAME} left out; it needs plugins this build does not build: ${missing}")
+  bearnav_tests_can_run(can_run ${ARG_NAME} ${ARG_PLUGINS})
+  if(NOT can_run)
     return()
   endif()
   add_executable(${ARG_NAME} ${ARG_SOURCES})
@@ -42,6 +45,19 @@ function(bearnav_add_test)
   endforeach()
   target_link_libraries(${ARG_NAME} PRIVATE bearnav_test_support GTest::gtest_main ${ARG_LIBRARIES})
   gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+# bearnav_add_script_test(NAME <name> SCRIPT <file.sh> [PLUGINS <names...>]): a bash script run
+# with the build and source folders as its arguments.
+function(bearnav_add_script_test)
+  cmake_parse_arguments(ARG "" "NAME;SCRIPT" "PLUGINS" ${ARGN})
+  bearnav_tests_can_run(can_run ${ARG_NAME} ${ARG_PLUGINS})
+  if(NOT can_run)
+    return()
+  endif()
+  add_test(NAME ${ARG_NAME}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_SCRIPT} ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(${ARG_NAME} PROPERTIES TIMEOUT 300)
 endfunction()
 
 bearnav_add_child_folders(${CMAKE_CURRENT_SOURCE_DIR})
