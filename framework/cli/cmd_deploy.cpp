@@ -53,8 +53,9 @@ std::vector<std::string> lines_of(const std::string& text) {
   return lines;
 }
 
-// The libraries of this bearnav that this process has loaded (the framework library and its
-// sibling libraries): those in the framework library's folder.
+// The libraries of this bearnav that this process has loaded (libbearnav and its siblings): those
+// named libbearnav* in the framework library's folder, which may be a system folder shared with
+// the libraries Debian provides.
 std::vector<fs::path> framework_libraries(const fs::path& lib_dir) {
   struct Search {
     fs::path dir;
@@ -66,7 +67,9 @@ std::vector<fs::path> framework_libraries(const fs::path& lib_dir) {
         if (!info->dlpi_name || !*info->dlpi_name) return 0;
         const fs::path file = info->dlpi_name;
         std::error_code error;
-        if (fs::canonical(file.parent_path(), error) == s->dir) s->found.push_back(file);
+        if (file.filename().string().rfind("libbearnav", 0) == 0 &&
+            fs::canonical(file.parent_path(), error) == s->dir)
+          s->found.push_back(file);
         return 0;
       },
       &search);
