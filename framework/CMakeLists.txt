@@ -17,16 +17,27 @@ target_include_directories(bearnav SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 set_target_properties(bearnav PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
+# libbearnav_tools: what the CLI, the benchmarks and the simulator use beside a robot's runtime
+# (plots, closed-loop evaluation against ground truth, synthetic images), kept out of libbearnav.
+file(GLOB BEARNAV_TOOLS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*.cpp)
+add_library(bearnav_tools SHARED ${BEARNAV_TOOLS_SOURCES})
+add_library(bearnav::tools ALIAS bearnav_tools)
+target_compile_options(bearnav_tools PRIVATE -Wall -Wextra)
+target_link_libraries(bearnav_tools PUBLIC bearnav)
+set_target_properties(bearnav_tools PROPERTIES VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR} EXPORT_NAME tools
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+
 file(GLOB BEARNAV_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(bearnav_cli ${BEARNAV_CLI_SOURCES})
 set_target_properties(bearnav_cli PROPERTIES OUTPUT_NAME bearnav)
 target_compile_options(bearnav_cli PRIVATE -Wall -Wextra)
 target_compile_definitions(bearnav_cli PRIVATE BEARNAV_CLI_VERSION="${PROJECT_VERSION}")
-target_link_libraries(bearnav_cli PRIVATE bearnav)
+target_link_libraries(bearnav_cli PRIVATE bearnav bearnav_tools)
 
 # Writes a plugin's manifest after it is linked (bearnav_add_plugin). It lives beside the plugins,
 # not in bin/, since it is a build step rather than a command.
-add_executable(bearnav_plugin_manifest tools/plugin_manifest.cpp)
+add_executable(bearnav_plugin_manifest sdk/plugin_manifest.cpp)
 add_executable(bearnav::plugin_manifest ALIAS bearnav_plugin_manifest)
 target_compile_options(bearnav_plugin_manifest PRIVATE -Wall -Wextra)
 target_link_libraries(bearnav_plugin_manifest PRIVATE bearnav)
@@ -37,7 +48,7 @@ set_target_properties(bearnav_plugin_manifest PROPERTIES
 
 # The runtime (library and CLI) and the SDK (headers, the manifest tool, the plugin helper and a
 # CMake package) install as separate components, packaged as bearnav and bearnav-dev.
-install(TARGETS bearnav EXPORT bearnavTargets
+install(TARGETS bearnav bearnav_tools EXPORT bearnavTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime NAMELINK_COMPONENT sdk)
 install(TARGETS bearnav_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 install(TARGETS bearnav_plugin_manifest EXPORT bearnavTargets

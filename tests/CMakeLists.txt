@@ -6,7 +6,7 @@ get_filename_component(BEARNAV_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLU
 
 add_library(bearnav_test_support STATIC support/test_support.cpp)
 target_include_directories(bearnav_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_link_libraries(bearnav_test_support PUBLIC bearnav GTest::gtest)
+target_link_libraries(bearnav_test_support PUBLIC bearnav bearnav_tools GTest::gtest)
 target_compile_definitions(bearnav_test_support PUBLIC
   BEARNAV_SHARED_DIR="${BEARNAV_SHARED_DIR}"
   BEARNAV_TEST_PLUGIN_DIR="${BEARNAV_BUILD_PLUGIN_DIR}"

@@ -17,6 +17,7 @@
 
 #include "bearnav/cli_args.hpp"
 #include "bearnav/engine.hpp"
+#include "bearnav/evaluation.hpp"
 #include "bearnav/image_io.hpp"
 
 namespace {

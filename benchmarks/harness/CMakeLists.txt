@@ -3,5 +3,5 @@ add_executable(bearnav_bench
   main.cpp bench_config.cpp dataset.cpp night.cpp runner.cpp report.cpp)
 set_target_properties(bearnav_bench PROPERTIES OUTPUT_NAME bearnav-bench)
 target_compile_options(bearnav_bench PRIVATE -Wall -Wextra)
-target_link_libraries(bearnav_bench PRIVATE bearnav::bearnav)
+target_link_libraries(bearnav_bench PRIVATE bearnav::bearnav bearnav::tools)
 install(TARGETS bearnav_bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

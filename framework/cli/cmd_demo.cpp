@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "bearnav/engine.hpp"
+#include "bearnav/evaluation.hpp"
 #include "bearnav/image_io.hpp"
 #include "command.hpp"
 

@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "bearnav/engine.hpp"
+#include "bearnav/evaluation.hpp"
 #include "command.hpp"
 
 namespace bearnav::cli {

@@ -31,6 +31,7 @@ bearnav_add_plugin(NAME sim SOURCES
   src/sim_backend.cpp
   src/sim_plugin.cpp
   src/world.cpp
-  ${CMAKE_CURRENT_BINARY_DIR}/shipped_paths.cpp)
+  ${CMAKE_CURRENT_BINARY_DIR}/shipped_paths.cpp
+  LIBRARIES bearnav::tools)  # procedural_texture, for the world's surfaces
 target_include_directories(bearnav_plugin_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(bearnav_plugin_sim PRIVATE -Wall -Wextra)

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "bearnav/engine.hpp"
+#include "bearnav/evaluation.hpp"
 #include "test_support.hpp"
 
 namespace bearnav {
