@@ -362,7 +362,8 @@ struct PluginRegistry::Impl {
     }
     const std::string irregular = not_a_regular_file(file);
     if (!irregular.empty()) {
-      add_problem(file, "not a regular file (" + irregular + "); it is never opened");
+      add_problem(file, "not a regular file; a plugin is a shared object (.so), this is " +
+                            irregular + ", never opened");
       return;
     }
     fs::path manifest_file;

@@ -196,7 +196,8 @@ TEST_F(CliTest, APluginThatCrashesWhileLoadingBreaksOnlyConfigsNamingIt) {
             std::string::npos)
       << list.output;
   EXPECT_NE(list.output.find("skipped " + path("plugins/bearnav_fifo.so") +
-                             ": not a regular file (a FIFO); it is never opened"),
+                             ": not a regular file; a plugin is a shared object (.so), this is a "
+                             "FIFO, never opened"),
             std::string::npos)
       << list.output;
   EXPECT_EQ(bearnav("align --config " + file).status, 0);

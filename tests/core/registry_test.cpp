@@ -151,9 +151,10 @@ TEST(Registry, OnlyRegularFilesAreOpened) {
   const PluginRegistry registry({dir.path(), dir.path() / "manifest"});
   EXPECT_TRUE(registry.plugins().empty());
   EXPECT_TRUE(contains(find_error(registry, "fifo", PluginKind::Voting),
-                       "bearnav_fifo.so: not a regular file (a FIFO); it is never opened"));
+                       "bearnav_fifo.so: not a regular file; a plugin is a shared object (.so), this is a FIFO, "
+                       "never opened"));
   EXPECT_TRUE(contains(find_error(registry, "folder", PluginKind::Voting),
-                       "not a regular file (a directory)"));
+                       "this is a directory, never opened"));
   const std::string manifest = find_error(registry, "constant_voting", PluginKind::Voting);
   EXPECT_TRUE(contains(manifest, "bearnav_constant_voting.json is not a regular file (a FIFO)"))
       << manifest;
