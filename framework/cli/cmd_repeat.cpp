@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "bearnav/engine.hpp"
+#include "bearnav/evaluation.hpp"
 #include "command.hpp"
 #include "view_session.hpp"
 

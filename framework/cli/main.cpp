@@ -119,9 +119,9 @@ int main(int argc, char** argv) {
     std::cerr << "bearnav " << name << ": " << e.what() << "\n";
     return 3;
   } catch (...) {
-    // Caught so that the stack unwinds: an uncaught exception may skip the destructors that stop
-    // the robot.
-    std::cerr << "bearnav " << name << ": unknown error\n";
+    // Caught so that the stack unwinds (an uncaught exception may skip the destructors that stop
+    // the robot), and a plugin may throw anything: the user still gets one line.
+    std::cerr << "bearnav " << name << ": an exception that is not a std::exception\n";
     return 3;
   }
 }

@@ -1,7 +1,9 @@
 # The harness is built only with BEARNAV_BUILD_BENCHMARKS; its tests run the executable.
 if(TARGET bearnav_bench)
-  bearnav_add_test(NAME test_bench SOURCES test_bench.cpp)
-  add_dependencies(test_bench bearnav_bench bearnav_plugin_orb bearnav_plugin_histogram)
+  bearnav_add_test(NAME test_bench SOURCES test_bench.cpp PLUGINS orb histogram)
+  if(TARGET test_bench)
+    add_dependencies(test_bench bearnav_bench)
+  endif()
   # A single-node Slurm cluster on loopback runs a sharded bench; skipped (77) without Slurm.
   add_test(NAME slurm_bench
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:bearnav_bench>
