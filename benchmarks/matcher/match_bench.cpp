@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
       "of N runs.");
   args.option("repeats", "N", "timed runs per case", "31")
       .option("datasets", "DIR", "the shared datasets (for the Spot robot's 640x480 images)",
-              (fs::path(BEARNAV_SHARED_DIR) / "datasets").string());
+              "../shared/datasets");
   int repeats = 0;
   fs::path datasets;
   try {
