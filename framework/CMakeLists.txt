@@ -13,6 +13,21 @@ target_link_libraries(bearnav
   PUBLIC ${OpenCV_LIBS} nlohmann_json::nlohmann_json Boost::headers Eigen3::Eigen Threads::Threads
          ${CMAKE_DL_LIBS})
 target_include_directories(bearnav SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+# ROS 1 bags compress chunks with bz2 or lz4; without the library those bags are refused by name.
+find_package(BZip2 QUIET)
+if(BZIP2_FOUND)
+  target_compile_definitions(bearnav PRIVATE BEARNAV_HAVE_BZIP2)
+  target_link_libraries(bearnav PRIVATE BZip2::BZip2)
+endif()
+find_package(PkgConfig QUIET)
+if(PKG_CONFIG_FOUND)
+  pkg_check_modules(LZ4 QUIET IMPORTED_TARGET GLOBAL liblz4)
+endif()
+if(LZ4_FOUND)
+  target_compile_definitions(bearnav PRIVATE BEARNAV_HAVE_LZ4)
+  target_link_libraries(bearnav PRIVATE PkgConfig::LZ4)
+endif()
+message(STATUS "ROS bag chunk compression: bz2 ${BZIP2_FOUND}, lz4 ${LZ4_FOUND}")
 set_target_properties(bearnav PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 

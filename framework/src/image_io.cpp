@@ -1,5 +1,7 @@
 #include "bearnav/image_io.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <unistd.h>
@@ -44,6 +46,15 @@ cv::Mat to_gray(const cv::Mat& image) {
   cv::Mat gray;
   cv::cvtColor(image, gray, image.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
   return gray;
+}
+
+cv::Mat make_thumbnail(const cv::Mat& image, int width) {
+  if (width <= 0 || image.empty()) return {};
+  const cv::Mat gray = to_gray(image);
+  const int height = std::max(1, static_cast<int>(std::lround(double(gray.rows) * width / gray.cols)));
+  cv::Mat thumbnail;
+  cv::resize(gray, thumbnail, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+  return thumbnail;
 }
 
 }  // namespace bearnav

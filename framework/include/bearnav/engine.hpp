@@ -79,6 +79,10 @@ BEARNAV_API std::shared_ptr<RobotBackend> make_robot(const Config& config,
 BEARNAV_API MapManifest describe_map(const Config& config, const PluginRegistry& registry,
                                      const FeaturePipeline& pipeline, const RobotBackend& robot,
                                      const TeachSettings& settings);
+// The same for a map made without a robot (an import): the camera is given, the robot left empty.
+BEARNAV_API MapManifest describe_map(const Config& config, const PluginRegistry& registry,
+                                     const FeaturePipeline& pipeline, const CameraInfo& camera,
+                                     const TeachSettings& settings);
 
 // What a run reports besides its steps. Every hook is optional.
 struct RunHooks {

@@ -13,5 +13,7 @@ BEARNAV_API cv::Mat read_gray_image(const std::filesystem::path& file);
 BEARNAV_API void write_image_atomically(const std::filesystem::path& file, const cv::Mat& image);
 // Greyscale 8-bit view of any 8-bit image (1, 3 or 4 channels).
 BEARNAV_API cv::Mat to_gray(const cv::Mat& image);
+// The greyscale image scaled to `width` pixels, aspect kept; empty when width <= 0 or no image.
+BEARNAV_API cv::Mat make_thumbnail(const cv::Mat& image, int width);
 
 }  // namespace bearnav

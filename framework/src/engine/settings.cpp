@@ -98,17 +98,23 @@ nlohmann::json describe_plugin(const Config& config, const PluginRegistry& regis
 }  // namespace
 
 MapManifest describe_map(const Config& config, const PluginRegistry& registry,
-                         const FeaturePipeline& pipeline, const RobotBackend& robot,
+                         const FeaturePipeline& pipeline, const CameraInfo& camera,
                          const TeachSettings& settings) {
   MapManifest manifest;
-  const nlohmann::json& json = config.json();
   manifest.frontend = pipeline.name();
   manifest.detector = describe_plugin(config, registry, "/feature/detector");
   manifest.descriptor = describe_plugin(config, registry, "/feature/descriptor");
   manifest.descriptor_info = pipeline.descriptor_info();
-  manifest.camera = robot.camera_info();
-  manifest.robot = json.at("robot");
+  manifest.camera = camera;
   manifest.map_spacing = settings.map_spacing;
+  return manifest;
+}
+
+MapManifest describe_map(const Config& config, const PluginRegistry& registry,
+                         const FeaturePipeline& pipeline, const RobotBackend& robot,
+                         const TeachSettings& settings) {
+  MapManifest manifest = describe_map(config, registry, pipeline, robot.camera_info(), settings);
+  manifest.robot = config.json().at("robot");
   return manifest;
 }
 

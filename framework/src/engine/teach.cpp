@@ -3,7 +3,6 @@
 #include <cmath>
 #include <iomanip>
 #include <sstream>
-#include <opencv2/imgproc.hpp>
 
 #include "bearnav/engine.hpp"
 #include "bearnav/image_io.hpp"
@@ -11,15 +10,6 @@
 
 namespace bearnav {
 namespace {
-
-cv::Mat make_thumbnail(const cv::Mat& image, int width) {
-  if (width <= 0 || image.empty()) return {};
-  const cv::Mat gray = to_gray(image);
-  const int height = std::max(1, static_cast<int>(std::lround(double(gray.rows) * width / gray.cols)));
-  cv::Mat thumbnail;
-  cv::resize(gray, thumbnail, cv::Size(width, height), 0, 0, cv::INTER_AREA);
-  return thumbnail;
-}
 
 // Seconds of robot time between two progress lines.
 constexpr double kProgressPeriod = 1.0;

@@ -1,0 +1,11 @@
+bearnav_add_test(NAME rosbag_test SOURCES rosbag_test.cpp bearnav2_import_test.cpp)
+# The test compresses its own chunks with the libraries the reader was built with.
+find_package(BZip2 QUIET)
+if(BZIP2_FOUND)
+  target_compile_definitions(rosbag_test PRIVATE BEARNAV_HAVE_BZIP2)
+  target_link_libraries(rosbag_test PRIVATE BZip2::BZip2)
+endif()
+if(LZ4_FOUND)
+  target_compile_definitions(rosbag_test PRIVATE BEARNAV_HAVE_LZ4)
+  target_link_libraries(rosbag_test PRIVATE PkgConfig::LZ4)
+endif()
