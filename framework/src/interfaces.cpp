@@ -2,6 +2,7 @@
 // the framework library and are shared by every plugin (dynamic_cast works across objects).
 #include "bearnav/error.hpp"
 #include "bearnav/features.hpp"
+#include "bearnav/observer.hpp"
 #include "bearnav/robot.hpp"
 #include "bearnav/voting.hpp"
 
@@ -20,6 +21,7 @@ Plugin::~Plugin() = default;
 FeatureFrontend::~FeatureFrontend() = default;
 VotingStrategy::~VotingStrategy() = default;
 RobotBackend::~RobotBackend() = default;
+StepObserver::~StepObserver() = default;
 
 void FeatureFrontend::detect(const cv::Mat&, std::vector<cv::KeyPoint>&) {
   throw Error("this feature plugin cannot detect keypoints; pair it with a detector");

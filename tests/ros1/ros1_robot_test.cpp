@@ -98,17 +98,20 @@ class LoopbackRos {
 struct RobotResult {
   int commands = 0;
   double linear = NAN, angular = NAN, theta = NAN, x = NAN;
+  int votes = 0, conclusive_votes = 0, pictures = 0;  // bearnav's debug topics
 };
 RobotResult read_result(const fs::path& file) {
   RobotResult r;
-  std::ifstream(file) >> r.commands >> r.linear >> r.angular >> r.theta >> r.x;
+  std::ifstream(file) >> r.commands >> r.linear >> r.angular >> r.theta >> r.x >> r.votes >>
+      r.conclusive_votes >> r.pictures;
   return r;
 }
 
-fs::path write_config(const fs::path& dir) {
-  const fs::path file = dir / "ros1.json";
+fs::path write_config(const fs::path& dir, bool debug = false) {
+  const fs::path file = dir / (debug ? "ros1-debug.json" : "ros1.json");
   std::ofstream(file) << R"({"feature": {"detector": "orb"},
-    "robot": {"name": "ros1", "params": {"camera": {"width": 320, "height": 240, "hfov_deg": 60.0}}},
+    "robot": {"name": "ros1", "params": {"camera": {"width": 320, "height": 240, "hfov_deg": 60.0},
+              "debug": {"enabled": )" << (debug ? "true" : "false") << R"(}}},
     "map": {"fsync": false}})";
   return file;
 }
@@ -146,7 +149,7 @@ TEST(Ros1Robot, TeachesAndRepeatsOverLoopback) {
   std::string output;
   {
     Process robot({BEARNAV_ROS1_TEST_ROBOT, "repeat", "0.1", "0", result.string()});
-    ASSERT_EQ(test::run_command(bearnav("repeat --config " + write_config(ros.dir()).string() +
+    ASSERT_EQ(test::run_command(bearnav("repeat --config " + write_config(ros.dir(), true).string() +
                                         " --map " + map_dir.string()),
                                 &output),
               0)
@@ -155,11 +158,17 @@ TEST(Ros1Robot, TeachesAndRepeatsOverLoopback) {
   }
   const RobotResult robot = read_result(result);
   std::cout << "ros1 repeat from 0.1 rad: heading at the end " << robot.theta << " rad, "
-            << robot.x << " m of " << map.length() << " m, " << robot.commands << " commands\n";
+            << robot.x << " m of " << map.length() << " m, " << robot.commands << " commands; "
+            << "debug: " << robot.votes << " votes (" << robot.conclusive_votes
+            << " conclusive), " << robot.pictures << " match pictures\n";
   EXPECT_GT(robot.commands, 10);
   EXPECT_EQ(robot.linear, 0.0) << "the robot's last command was not a stop";
   EXPECT_LT(std::abs(robot.theta), 0.05) << output;
   EXPECT_NEAR(robot.x, map.length(), 0.25);
+  // The debug topics, switched on for this repeat.
+  EXPECT_GT(robot.votes, 5);
+  EXPECT_GT(robot.conclusive_votes, 5);
+  EXPECT_GT(robot.pictures, 0);
 }
 
 TEST(Ros1Robot, SilentOdometryStopsTheRobotWithAnError) {

@@ -7,6 +7,7 @@
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
 #include <std_msgs/Bool.h>
+#include <std_msgs/Float32MultiArray.h>
 
 #include <cmath>
 #include <cstdio>
@@ -38,6 +39,19 @@ int main(int argc, char** argv) {
         command = *twist;
         heard = ros::Time::now();
         ++commands;
+      });
+
+  // bearnav's debug output, when it publishes any.
+  int votes = 0, conclusive_votes = 0, pictures = 0;
+  ros::Subscriber vote = node.subscribe<std_msgs::Float32MultiArray>(
+      "/bearnav/vote", 10, [&](const std_msgs::Float32MultiArrayConstPtr& message) {
+        ++votes;
+        if (message->data.size() == 7 && message->data[2] == 1.f) ++conclusive_votes;
+      });
+  ros::Subscriber picture = node.subscribe<sensor_msgs::Image>(
+      "/bearnav/match_image", 2, [&](const sensor_msgs::ImageConstPtr& image) {
+        if (image->width > 0 && image->data.size() == std::size_t(image->step) * image->height)
+          ++pictures;
       });
 
   const int width = 320, height = 240;
@@ -98,7 +112,8 @@ int main(int argc, char** argv) {
     if (step % 10 == 0) {
       const std::string temp = result_file + ".tmp";
       std::ofstream(temp) << commands << " " << command.linear.x << " " << command.angular.z
-                          << " " << theta << " " << x << "\n";
+                          << " " << theta << " " << x << " " << votes << " " << conclusive_votes
+                          << " " << pictures << "\n";
       std::rename(temp.c_str(), result_file.c_str());
     }
     ++step;

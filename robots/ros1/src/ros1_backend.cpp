@@ -6,13 +6,18 @@
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
 #include <std_msgs/Bool.h>
+#include <std_msgs/Float32MultiArray.h>
 
 #include <atomic>
 #include <cmath>
+#include <cstring>
+#include <opencv2/imgproc.hpp>
 #include <thread>
 
 #include "bearnav/error.hpp"
+#include "bearnav/map.hpp"
 #include "bearnav/params.hpp"
+#include "bearnav/viz.hpp"
 
 namespace bearnav::ros1 {
 
@@ -33,6 +38,11 @@ const char* const kDefaultParams = R"json({
   "operator_timeout": 0.5,
   // Metres the odometry position must move before it counts as travelled distance.
   "distance_deadband": 0.01,
+  // While repeating, publish the match picture (sensor_msgs/Image, bgr8: the local map above the
+  // view, inliers green, the vote's curve) and the vote (std_msgs/Float32MultiArray: shift_px,
+  // support, conclusive 0/1, bearing_rad, correction rad/s, distance m, map_index), each only
+  // while someone subscribes.
+  "debug": {"enabled": false, "image": "/bearnav/match_image", "vote": "/bearnav/vote"},
   // What bearnav may command (m/s, rad/s, m/s^2, rad/s^2): conservative until set for the robot.
   "limits": {"max_linear": 0.5, "max_angular": 1.0, "max_linear_accel": 0.5,
              "max_angular_accel": 1.0}
@@ -43,13 +53,14 @@ namespace {
 // roscpp keeps global state that ros::shutdown cannot reset.
 std::atomic<bool> g_initialised{false};
 
-std::string ros_topic(const Params& topics, const std::string& ros_namespace,
-                      const std::string& key, bool may_be_off) {
+// `section` ("/topics") names where the key sits, for the error.
+std::string ros_topic(const Params& topics, const std::string& section,
+                      const std::string& ros_namespace, const std::string& key, bool may_be_off) {
   const std::string name = topics.string(key);
   if (name.empty() && may_be_off) return "";
   std::string problem;
   if (name.empty() || name[0] != '/' || !ros::names::validate(name, problem))
-    throw ParamError("/topics/" + key, "expected an absolute ROS name such as \"/odom\", got \"" +
+    throw ParamError(section + "/" + key, "expected an absolute ROS name such as \"/odom\", got \"" +
                                            name + "\"" + (problem.empty() ? "" : ": " + problem));
   return ros_namespace + name;
 }
@@ -60,6 +71,44 @@ struct Ros1Backend::Node {
   ros::NodeHandle handle;
   ros::Subscriber image, odometry, operator_cmd_vel, teach_stop;
   ros::Publisher cmd_vel;
+};
+
+class Ros1Backend::DebugPublisher : public StepObserver {
+ public:
+  DebugPublisher(ros::NodeHandle& handle, const Settings& settings)
+      : image_(handle.advertise<sensor_msgs::Image>(settings.debug_image, 1)),
+        vote_(handle.advertise<std_msgs::Float32MultiArray>(settings.debug_vote, 10)) {}
+
+  void on_step(const StepSnapshot& snapshot) override {
+    if (snapshot.teaching || !snapshot.record) return;
+    const TelemetryRecord& r = *snapshot.record;
+    if (vote_.getNumSubscribers() > 0) {
+      std_msgs::Float32MultiArray vote;
+      vote.data = {float(r.shift_px), float(r.votes), r.conclusive ? 1.f : 0.f,
+                   float(r.bearing_rad), float(r.correction), float(r.distance),
+                   float(r.map_index)};
+      vote_.publish(vote);
+    }
+    if (!snapshot.aligned || snapshot.image.empty() || image_.getNumSubscribers() == 0) return;
+    // The map keeps a thumbnail: scaled to the view so the matches' coordinates fit both.
+    cv::Mat map_image(snapshot.image.size(), CV_8UC1, cv::Scalar(0));
+    if (snapshot.local_map && !snapshot.local_map->thumbnail.empty())
+      cv::resize(snapshot.local_map->thumbnail, map_image, snapshot.image.size());
+    const cv::Mat picture = draw_alignment(map_image, snapshot.image, *snapshot.aligned);
+    sensor_msgs::Image message;
+    message.header.stamp = ros::Time::now();
+    message.width = picture.cols;
+    message.height = picture.rows;
+    message.encoding = picture.channels() == 1 ? "mono8" : "bgr8";
+    message.step = picture.cols * picture.channels();
+    message.data.resize(std::size_t(message.step) * picture.rows);
+    for (int row = 0; row < picture.rows; ++row)
+      std::memcpy(&message.data[std::size_t(row) * message.step], picture.ptr(row), message.step);
+    image_.publish(message);
+  }
+
+ private:
+  ros::Publisher image_, vote_;
 };
 
 Ros1Backend::Settings Ros1Backend::read_settings(const nlohmann::json& values) {
@@ -74,15 +123,19 @@ Ros1Backend::Settings Ros1Backend::read_settings(const nlohmann::json& values) {
       (ros_namespace[0] != '/' || !ros::names::validate(ros_namespace, problem)))
     throw ParamError("/namespace", "expected \"\" or an absolute ROS name such as \"/robot1\"");
   const Params topics(params.raw("topics"), "/topics");
-  settings.topics = {ros_topic(topics, ros_namespace, "image", false),
-                     ros_topic(topics, ros_namespace, "odometry", false),
-                     ros_topic(topics, ros_namespace, "cmd_vel", false),
-                     ros_topic(topics, ros_namespace, "operator_cmd_vel", true),
-                     ros_topic(topics, ros_namespace, "teach_stop", true)};
+  settings.topics = {ros_topic(topics, "/topics", ros_namespace, "image", false),
+                     ros_topic(topics, "/topics", ros_namespace, "odometry", false),
+                     ros_topic(topics, "/topics", ros_namespace, "cmd_vel", false),
+                     ros_topic(topics, "/topics", ros_namespace, "operator_cmd_vel", true),
+                     ros_topic(topics, "/topics", ros_namespace, "teach_stop", true)};
   if (settings.topics.operator_cmd_vel == settings.topics.cmd_vel)
     throw ParamError("/topics/operator_cmd_vel",
                      "must differ from topics/cmd_vel, or bearnav reads its own commands back "
                      "as the operator's");
+  const Params debug(params.raw("debug"), "/debug");
+  settings.debug = debug.boolean("enabled");
+  settings.debug_image = ros_topic(debug, "/debug", ros_namespace, "image", false);
+  settings.debug_vote = ros_topic(debug, "/debug", ros_namespace, "vote", false);
   settings.operator_timeout = params.positive_number("operator_timeout");
   settings.distance_deadband = params.number_in("distance_deadband", 0.0, 1.0);
   const Params limits(params.raw("limits"), "/limits");
@@ -132,6 +185,7 @@ Ros1Backend::Ros1Backend(const nlohmann::json& values)
           operator_velocity_ = {twist->linear.x, twist->angular.z};
           operator_heard_ = Clock::now();
         });
+  if (settings_.debug) debug_ = std::make_unique<DebugPublisher>(node_->handle, settings_);
   if (!topics.teach_stop.empty())
     node_->teach_stop = node_->handle.subscribe<std_msgs::Bool>(
         topics.teach_stop, 10, [this](const std_msgs::BoolConstPtr& stop) {
@@ -144,9 +198,12 @@ Ros1Backend::~Ros1Backend() {
   node_->cmd_vel.publish(geometry_msgs::Twist());
   // roscpp sends from its own threads: give the zero twist time to leave before shutdown.
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  debug_.reset();
   node_.reset();
   ros::shutdown();
 }
+
+StepObserver* Ros1Backend::observer() { return debug_.get(); }
 
 double Ros1Backend::now() const {
   return std::chrono::duration<double>(Clock::now() - epoch_).count();

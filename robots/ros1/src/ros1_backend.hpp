@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 
+#include "bearnav/observer.hpp"
 #include "bearnav/robot.hpp"
 #include "bearnav/ros_messages.hpp"
 
@@ -31,6 +32,8 @@ class Ros1Backend : public RobotBackend {
   std::optional<OperatorCommand> operator_command() override;
   std::optional<VelocityLimits> velocity_limits() const override { return settings_.limits; }
   std::string describe_input(const std::string& input) const override;
+  // The match picture and the vote while repeating, when /debug/enabled.
+  StepObserver* observer() override;
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -39,6 +42,8 @@ class Ros1Backend : public RobotBackend {
     struct {
       std::string image, odometry, cmd_vel, operator_cmd_vel, teach_stop;  // "" = off
     } topics;
+    bool debug = false;
+    std::string debug_image, debug_vote;  // topics
     double operator_timeout = 0.0;
     double distance_deadband = 0.0;
     VelocityLimits limits;
@@ -46,9 +51,11 @@ class Ros1Backend : public RobotBackend {
   static Settings read_settings(const nlohmann::json& values);
 
   struct Node;  // the roscpp handles, kept out of this header
+  class DebugPublisher;
   Settings settings_;
   RosOdometryTracker odometry_;
   std::unique_ptr<Node> node_;
+  std::unique_ptr<DebugPublisher> debug_;
   const Clock::time_point epoch_ = Clock::now();
   cv::Mat image_;
   double image_stamp_ = 0.0;
