@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cmath>
 #include <cstring>
@@ -199,6 +200,87 @@ TEST(MapFormat, CorruptedRecordIsRejectedNamingFileRecordAndField) {
   EXPECT_NE(local_maps.find("field crc32c"), std::string::npos) << local_maps;
   const std::string profile = error_after_flip("profile.bin", 20);  // in the last of 2 entries
   EXPECT_NE(profile.find("profile.bin: record 1"), std::string::npos) << profile;
+}
+
+TEST(LazyMap, OpenedMapHoldsWhatTheLoadedMapHolds) {
+  test::TempDir temp;
+  const auto written = write_map(temp.path() / "map", CV_8U, 32, 9);
+  const Map loaded = Map::load(temp.path() / "map");
+  const Map opened = Map::open(temp.path() / "map", {1, 2});
+  EXPECT_EQ(opened.manifest().path_length, loaded.manifest().path_length);
+  ASSERT_EQ(opened.profile().size(), loaded.profile().size());
+  EXPECT_EQ(opened.profile_at(1.0).angular, 0.25);
+  ASSERT_EQ(opened.local_map_count(), written.size());
+  EXPECT_THROW(opened.local_maps(), Error);
+  for (double d : {-1.0, 0.29, 0.31, 0.9, 50.0})
+    EXPECT_EQ(opened.nearest_local_map(d), loaded.nearest_local_map(d)) << d;
+  // Forwards, then back over what the small cache has dropped, so entries are read twice.
+  for (std::size_t i = 0; i < written.size(); ++i) expect_same(written[i], *opened.local_map(i));
+  for (std::size_t i = written.size(); i-- > 0;) {
+    expect_same(*loaded.local_map(i), *opened.local_map(i));
+    expect_same(loaded.local_maps()[i], *opened.local_map(i));
+  }
+  EXPECT_FALSE(opened.in_memory(8));  // more than `ahead` after the last one asked for
+  EXPECT_THROW(opened.local_map(9), Error);
+}
+
+TEST(LazyMap, HeldLocalMapOutlivesTheCacheAndTheMap) {
+  test::TempDir temp;
+  const auto written = write_map(temp.path() / "map", CV_32F, 16, 6);
+  std::shared_ptr<const LocalMap> first;
+  {
+    const Map opened = Map::open(temp.path() / "map", {0, 0});
+    first = opened.local_map(0);
+    opened.local_map(5);  // evicts the first from the cache
+    EXPECT_FALSE(opened.in_memory(0));
+  }
+  expect_same(written[0], *first);
+}
+
+TEST(LazyMap, CorruptRecordIsFoundWhenReadAndNamed) {
+  test::TempDir temp;
+  const fs::path dir = temp.path() / "map";
+  write_map(dir, CV_8U, 32, 3);
+  flip_byte(dir / "local_maps.bin", fs::file_size(dir / "local_maps.bin") - 300);  // in record 2
+  const Map opened = Map::open(dir);  // only frames and distances are read when opening
+  opened.prefetch(0.0);               // the background thread must not hide the error
+  expect_same(*Map::open(dir).local_map(0), *opened.local_map(0));
+  try {
+    opened.local_map(2);
+    FAIL() << "a corrupt record was returned";
+  } catch (const Error& e) {
+    const std::string error = e.what();
+    EXPECT_NE(error.find("local_maps.bin: record 2"), std::string::npos) << error;
+    EXPECT_NE(error.find("field crc32c"), std::string::npos) << error;
+  }
+  EXPECT_NE(load_error(dir).find("local_maps.bin: record 2"), std::string::npos);
+}
+
+TEST(LazyMap, BrokenFramesAreRefusedWhenOpening) {
+  test::TempDir temp;
+  const fs::path dir = temp.path() / "map";
+  write_map(dir, CV_8U, 32, 3);
+  fs::resize_file(dir / "local_maps.bin", fs::file_size(dir / "local_maps.bin") - 10);
+  try {
+    Map::open(dir);
+    FAIL() << "a truncated map was opened";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
+  }
+}
+
+TEST(LazyMap, PrefetchReadsAheadOnItsOwnThread) {
+  test::TempDir temp;
+  write_map(temp.path() / "map", CV_8U, 32, 20);
+  const Map opened = Map::open(temp.path() / "map", {2, 5});
+  for (std::size_t i = 0; i < 20; ++i) EXPECT_FALSE(opened.in_memory(i));
+  opened.prefetch(0.81);  // local map 4 is nearest
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (!opened.in_memory(9) && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  for (std::size_t i = 4; i <= 9; ++i) EXPECT_TRUE(opened.in_memory(i)) << i;
+  EXPECT_FALSE(opened.in_memory(3));
+  EXPECT_FALSE(opened.in_memory(10));
 }
 
 TEST(MapFormat, WrongVersionInManifestIsRejectedNamingTheField) {

@@ -1,5 +1,6 @@
 #pragma once
 #include <cstdint>
+#include <cstddef>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -99,10 +100,31 @@ class BEARNAV_API Map {
   // naming the file and the field. The local maps' descriptors (and thumbnails) are row views of
   // one block per map, kept alive by cv::Mat reference counting as long as any of them is.
   static Map load(const std::filesystem::path& directory);
+  // What a repeat uses: reads the manifest, the profile and each local map record's frame and
+  // distance, and nothing else, so that opening and holding a map of any length costs little.
+  // Local maps are read when asked for and kept in a small cache around the last one asked for;
+  // prefetch() reads ahead on a background thread. A record found corrupt when it is read is an
+  // Error naming the file, the record and the field (Map::load would have refused the map).
+  struct LazyOptions {
+    std::size_t behind = 8;  // local maps kept before the last one asked for
+    std::size_t ahead = 24;  // local maps kept, and prefetched, after it
+  };
+  static Map open(const std::filesystem::path& directory, LazyOptions options);
+  static Map open(const std::filesystem::path& directory) { return open(directory, {}); }
 
   const MapManifest& manifest() const { return manifest_; }
   const std::vector<ProfileEntry>& profile() const { return profile_; }
-  const std::vector<LocalMap>& local_maps() const { return local_maps_; }
+  // All local maps; only for a map from load(): an opened map throws Error.
+  const std::vector<LocalMap>& local_maps() const;
+  std::size_t local_map_count() const { return distances_.size(); }
+  // From an opened map, valid as long as it is held; from a loaded map, as long as the map lives.
+  // Throws Error when an opened map's record turns out corrupt.
+  std::shared_ptr<const LocalMap> local_map(std::size_t index) const;
+  // Asks the background thread of an opened map to read the local maps from the one nearest
+  // `distance` on; returns at once (does nothing on a loaded map).
+  void prefetch(double distance) const;
+  // Whether local_map(index) would return without reading the disk.
+  bool in_memory(std::size_t index) const;
   double length() const { return manifest_.path_length; }
 
   // The entry in force at `distance`: the last one at or before it, else the first.
@@ -124,6 +146,9 @@ class BEARNAV_API Map {
   MapManifest manifest_;
   std::vector<ProfileEntry> profile_;
   std::vector<LocalMap> local_maps_;
+  std::vector<double> distances_;  // of each local map, either way the map was read
+  struct Lazy;
+  std::shared_ptr<Lazy> lazy_;  // set when opened lazily; shared by copies of the map
 };
 
 // What `bearnav map info` prints.

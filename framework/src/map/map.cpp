@@ -9,7 +9,10 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <condition_variable>
 #include <limits>
+#include <map>
+#include <mutex>
 #include <thread>
 
 #include "crc32.hpp"
@@ -24,27 +27,34 @@ std::string hex32(std::uint32_t value) {
   return text;
 }
 
+// A data file holding at least its committed bytes, open for reading; the caller closes it.
+int open_committed(const std::filesystem::path& file, const detail::CommittedFile& committed,
+                   const char* name) {
+  // O_NONBLOCK: a FIFO in place of a data file must be refused, not waited on.
+  const int fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw Error(file.string() + ": cannot open: " + std::strerror(errno));
+  struct stat info {};
+  if (::fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
+    ::close(fd);
+    throw Error(file.string() + ": not a regular file; expected the map's " + name);
+  }
+  const auto actual = static_cast<std::uint64_t>(info.st_size);
+  if (actual < committed.bytes) {
+    ::close(fd);
+    throw Error(file.string() + ": truncated: manifest.json /files/" + name + "/bytes commits " +
+                std::to_string(committed.bytes) + " bytes, the file has " +
+                std::to_string(actual));
+  }
+  return fd;
+}
+
 // The committed part of a data file, mapped read-only: a 1 km map is some 150 MB, and copying
 // it into a buffer first would cost as much as checking it.
 class CommittedBytes {
  public:
   CommittedBytes(const std::filesystem::path& file, const detail::CommittedFile& committed,
                  const char* name) {
-    // O_NONBLOCK: a FIFO in place of a data file must be refused, not waited on.
-    const int fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-    if (fd < 0) throw Error(file.string() + ": cannot open: " + std::strerror(errno));
-    struct stat info {};
-    if (::fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
-      ::close(fd);
-      throw Error(file.string() + ": not a regular file; expected the map's " + name);
-    }
-    const auto actual = static_cast<std::uint64_t>(info.st_size);
-    if (actual < committed.bytes) {
-      ::close(fd);
-      throw Error(file.string() + ": truncated: manifest.json /files/" + name + "/bytes commits " +
-                  std::to_string(committed.bytes) + " bytes, the file has " +
-                  std::to_string(actual));
-    }
+    const int fd = open_committed(file, committed, name);
     size_ = static_cast<std::size_t>(committed.bytes);
     void* mapped = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
     ::close(fd);
@@ -68,53 +78,69 @@ struct RecordSpan {
   std::uint32_t crc = 0;
 };
 
-// Checks the file header and the frame of every committed record. Bytes after the committed end
-// (a record a killed teach was writing) are not read.
-std::vector<RecordSpan> frame_records(const CommittedBytes& bytes,
-                                      const std::filesystem::path& file,
-                                      const detail::CommittedFile& committed, const char* name,
-                                      const char* magic) {
-  const unsigned char* data = bytes.data();
-  if (bytes.size() < detail::kFileHeaderBytes || std::memcmp(data, magic, 8) != 0)
+void check_file_header(const unsigned char* header, std::size_t committed_bytes,
+                       const std::filesystem::path& file, const char* magic) {
+  if (committed_bytes < detail::kFileHeaderBytes || std::memcmp(header, magic, 8) != 0)
     throw Error(file.string() + ": field magic: expected \"" + magic + "\"; not a map data file");
   std::uint32_t version = 0;
-  std::memcpy(&version, data + 8, 4);
+  std::memcpy(&version, header + 8, 4);
   if (version < static_cast<std::uint32_t>(kOldestMapFormatVersion) ||
       version > static_cast<std::uint32_t>(kMapFormatVersion))
     throw Error(file.string() + ": field version: " + std::to_string(version) + ", expected " +
                 std::to_string(kOldestMapFormatVersion) + " to " +
                 std::to_string(kMapFormatVersion));
+}
+
+// Checks the frame of every committed record, reading each record's 8-byte header with
+// header_at(index, offset, header). Bytes after the committed end (a record a killed teach was
+// writing) are not read.
+template <class HeaderAt>
+std::vector<RecordSpan> frame_records(std::size_t total, const std::filesystem::path& file,
+                                      const detail::CommittedFile& committed, const char* name,
+                                      HeaderAt&& header_at) {
   // Every record takes at least its header, so a count the bytes cannot hold is refused before
   // anything is allocated for it.
-  const std::size_t most = (bytes.size() - detail::kFileHeaderBytes) / detail::kRecordHeaderBytes;
+  const std::size_t most = (total - detail::kFileHeaderBytes) / detail::kRecordHeaderBytes;
   if (committed.records > most)
     throw Error(file.string() + ": manifest.json /files/" + name + "/records commits " +
-                std::to_string(committed.records) + " records, but " +
-                std::to_string(bytes.size()) + " committed bytes hold at most " +
-                std::to_string(most));
+                std::to_string(committed.records) + " records, but " + std::to_string(total) +
+                " committed bytes hold at most " + std::to_string(most));
   std::vector<RecordSpan> spans(committed.records);
   std::size_t offset = detail::kFileHeaderBytes;
   for (std::size_t i = 0; i < spans.size(); ++i) {
-    if (bytes.size() - offset < detail::kRecordHeaderBytes)
+    if (total - offset < detail::kRecordHeaderBytes)
       throw Error(file.string() + ": record " + std::to_string(i) + " (byte " +
                   std::to_string(offset) + "): field header: runs past the committed end of the " +
-                  "file (" + std::to_string(bytes.size()) + " bytes)");
+                  "file (" + std::to_string(total) + " bytes)");
     RecordSpan& span = spans[i];
-    std::memcpy(&span.size, data + offset, 4);
-    std::memcpy(&span.crc, data + offset + 4, 4);
+    unsigned char header[detail::kRecordHeaderBytes];
+    header_at(i, offset, header);
+    std::memcpy(&span.size, header, 4);
+    std::memcpy(&span.crc, header + 4, 4);
     span.offset = offset + detail::kRecordHeaderBytes;
-    if (bytes.size() - span.offset < span.size)
+    if (total - span.offset < span.size)
       throw Error(file.string() + ": record " + std::to_string(i) + " (byte " +
                   std::to_string(offset) + "): field payload_size: " + std::to_string(span.size) +
-                  " bytes run past the committed end of the file (" +
-                  std::to_string(bytes.size()) + " bytes)");
+                  " bytes run past the committed end of the file (" + std::to_string(total) +
+                  " bytes)");
     offset = span.offset + span.size;
   }
-  if (offset != bytes.size())
+  if (offset != total)
     throw Error(file.string() + ": manifest.json /files/" + name + " commits " +
-                std::to_string(committed.records) + " records in " + std::to_string(bytes.size()) +
+                std::to_string(committed.records) + " records in " + std::to_string(total) +
                 " bytes, but they end at byte " + std::to_string(offset));
   return spans;
+}
+
+std::vector<RecordSpan> frame_records(const CommittedBytes& bytes,
+                                      const std::filesystem::path& file,
+                                      const detail::CommittedFile& committed, const char* name,
+                                      const char* magic) {
+  check_file_header(bytes.data(), bytes.size(), file, magic);
+  return frame_records(bytes.size(), file, committed, name,
+                       [&](std::size_t, std::size_t offset, unsigned char* header) {
+                         std::memcpy(header, bytes.data() + offset, detail::kRecordHeaderBytes);
+                       });
 }
 
 std::size_t worker_count(std::size_t items) {
@@ -136,6 +162,20 @@ void for_slices(std::size_t items, Work&& work) {
   for (auto& thread : threads) thread.join();
 }
 
+// Checks one record's CRC32 and decodes its payload; a problem is an Error naming the record.
+template <class Decode>
+auto decode_checked(const unsigned char* payload, const RecordSpan& span, std::size_t index,
+                    const std::filesystem::path& file, Decode&& decode) {
+  const std::string where = file.string() + ": record " + std::to_string(index) + " (byte " +
+                            std::to_string(span.offset - detail::kRecordHeaderBytes) + ")";
+  const std::uint32_t actual = detail::crc32c(payload, span.size);
+  if (actual != span.crc)
+    throw Error(where + ": field crc32c: stored " + hex32(span.crc) + ", computed " +
+                hex32(actual) + "; the record is corrupt");
+  detail::ByteReader reader(payload, span.size, where);
+  return decode(reader);
+}
+
 // Checks every record's CRC32 and decodes it, on all cores: the records are independent. The
 // error reported is that of the first bad record, as a sequential reader would report it.
 template <class Record, class Decode>
@@ -148,16 +188,8 @@ std::vector<Record> read_records(const CommittedBytes& bytes, const std::filesys
                                                             {SIZE_MAX, ""});
   for_slices(spans.size(), [&](std::size_t worker, std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
-      const RecordSpan& span = spans[i];
-      const std::string where = file.string() + ": record " + std::to_string(i) + " (byte " +
-                                std::to_string(span.offset - detail::kRecordHeaderBytes) + ")";
       try {
-        const std::uint32_t actual = detail::crc32c(bytes.data() + span.offset, span.size);
-        if (actual != span.crc)
-          throw Error(where + ": field crc32c: stored " + hex32(span.crc) + ", computed " +
-                      hex32(actual) + "; the record is corrupt");
-        detail::ByteReader reader(bytes.data() + span.offset, span.size, where);
-        records[i] = decode(reader);
+        records[i] = decode_checked(bytes.data() + spans[i].offset, spans[i], i, file, decode);
       } catch (const Error& e) {
         failures[worker] = {i, e.what()};
         return;
@@ -227,13 +259,33 @@ std::vector<LocalMap> assemble_local_maps(std::vector<detail::DecodedLocalMap>& 
   return local_maps;
 }
 
-template <class Record>
-void check_increasing(const std::vector<Record>& records, const std::filesystem::path& file,
+void check_increasing(const std::vector<double>& distances, const std::filesystem::path& file,
                       const char* what) {
-  for (std::size_t i = 1; i < records.size(); ++i)
-    if (records[i].distance < records[i - 1].distance)
+  for (std::size_t i = 1; i < distances.size(); ++i)
+    if (distances[i] < distances[i - 1])
       throw Error(file.string() + ": record " + std::to_string(i) + ": field distance: " +
-                  std::to_string(records[i].distance) + " m is before the previous " + what);
+                  std::to_string(distances[i]) + " m is before the previous " + what);
+}
+
+template <class Record>
+std::vector<double> distances_of(const std::vector<Record>& records) {
+  std::vector<double> distances(records.size());
+  for (std::size_t i = 0; i < records.size(); ++i) distances[i] = records[i].distance;
+  return distances;
+}
+
+// A local map that owns its descriptors and thumbnail, for the lazy path.
+LocalMap own_local_map(detail::DecodedLocalMap& decoded) {
+  LocalMap local_map = std::move(decoded.local_map);
+  const DescriptorInfo& info = local_map.features.info;
+  cv::Mat& own = local_map.features.descriptors;
+  own.create(int(local_map.features.keypoints.size()), info.length, info.type);
+  if (!own.empty()) std::memcpy(own.data, decoded.descriptors, own.total() * own.elemSize());
+  if (decoded.thumbnail_width > 0 && decoded.thumbnail_height > 0) {
+    local_map.thumbnail.create(decoded.thumbnail_height, decoded.thumbnail_width, CV_8UC1);
+    std::memcpy(local_map.thumbnail.data, decoded.thumbnail, local_map.thumbnail.total());
+  }
+  return local_map;
 }
 
 std::string describe(const std::string& name, const DescriptorInfo& info) {
@@ -253,7 +305,7 @@ Map Map::load(const std::filesystem::path& directory) {
       CommittedBytes(profile_file, contents.profile, detail::kProfileFile), profile_file,
       contents.profile, detail::kProfileFile, detail::kProfileMagic,
       [](detail::ByteReader& reader) { return detail::decode_profile_entry(reader); });
-  check_increasing(map.profile_, profile_file, "entry");
+  check_increasing(distances_of(map.profile_), profile_file, "entry");
   const std::filesystem::path local_maps_file = directory / detail::kLocalMapsFile;
   const DescriptorInfo descriptor = map.manifest_.descriptor_info;
   const CommittedBytes local_map_bytes(local_maps_file, contents.local_maps,
@@ -263,8 +315,179 @@ Map Map::load(const std::filesystem::path& directory) {
       detail::kLocalMapsMagic,
       [&](detail::ByteReader& reader) { return detail::decode_local_map(reader, descriptor); });
   map.local_maps_ = assemble_local_maps(decoded, descriptor, local_maps_file);
-  check_increasing(map.local_maps_, local_maps_file, "local map");
+  map.distances_ = distances_of(map.local_maps_);
+  check_increasing(map.distances_, local_maps_file, "local map");
   return map;
+}
+
+// The local maps of an opened map: the record index, the cache and the prefetch thread.
+struct Map::Lazy {
+  std::filesystem::path file;
+  int fd = -1;
+  DescriptorInfo descriptor;
+  std::vector<RecordSpan> spans;
+  LazyOptions options;
+
+  std::mutex mutex;
+  std::condition_variable wake;
+  std::map<std::size_t, std::shared_ptr<const LocalMap>> cache;
+  std::optional<std::size_t> wanted;  // the first local map the thread is to read from
+  bool stopping = false;
+  std::thread thread;
+
+  ~Lazy() {
+    if (thread.joinable()) {
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        stopping = true;
+      }
+      wake.notify_all();
+      thread.join();
+    }
+    if (fd >= 0) ::close(fd);
+  }
+
+  std::shared_ptr<const LocalMap> read(std::size_t index) const {
+    const RecordSpan& span = spans[index];
+    std::vector<unsigned char> payload(span.size);
+    std::size_t done = 0;
+    while (done < payload.size()) {
+      const ssize_t got = ::pread(fd, payload.data() + done, payload.size() - done,
+                                  off_t(span.offset + done));
+      if (got < 0 && errno == EINTR) continue;
+      if (got <= 0)
+        throw Error(file.string() + ": record " + std::to_string(index) + ": cannot read: " +
+                    (got < 0 ? std::strerror(errno) : "the file has become shorter"));
+      done += std::size_t(got);
+    }
+    detail::DecodedLocalMap decoded =
+        decode_checked(payload.data(), span, index, file, [&](detail::ByteReader& reader) {
+          return detail::decode_local_map(reader, descriptor);
+        });
+    return std::make_shared<const LocalMap>(own_local_map(decoded));
+  }
+
+  // Drops what lies outside the window around `centre`; the caller holds the mutex.
+  void keep_around(std::size_t centre) {
+    const std::size_t first = centre > options.behind ? centre - options.behind : 0;
+    const std::size_t last = centre + options.ahead;
+    for (auto it = cache.begin(); it != cache.end();)
+      it = it->first < first || it->first > last ? cache.erase(it) : std::next(it);
+  }
+
+  std::shared_ptr<const LocalMap> get(std::size_t index) {
+    std::unique_lock<std::mutex> lock(mutex);
+    keep_around(index);
+    if (auto found = cache.find(index); found != cache.end()) return found->second;
+    lock.unlock();
+    std::shared_ptr<const LocalMap> local_map = read(index);
+    lock.lock();
+    cache.emplace(index, local_map);
+    return local_map;
+  }
+
+  // Reads ahead of the robot. A record it cannot read is left out of the cache, so that the
+  // step that needs it reads it again and meets the Error itself.
+  void run() {
+    std::unique_lock<std::mutex> lock(mutex);
+    while (true) {
+      wake.wait(lock, [&] { return stopping || wanted; });
+      if (stopping) return;
+      const std::size_t from = *wanted;
+      wanted.reset();
+      const std::size_t to = std::min(spans.size(), from + options.ahead + 1);
+      for (std::size_t index = from; index < to && !stopping && !wanted; ++index) {
+        if (cache.count(index)) continue;
+        lock.unlock();
+        std::shared_ptr<const LocalMap> local_map;
+        try {
+          local_map = read(index);
+        } catch (const Error&) {
+        }
+        lock.lock();
+        if (local_map) cache.emplace(index, std::move(local_map));
+      }
+    }
+  }
+};
+
+Map Map::open(const std::filesystem::path& directory, LazyOptions options) {
+  const detail::ManifestContents contents = detail::read_manifest(directory);
+  Map map;
+  map.directory_ = directory;
+  map.manifest_ = contents.manifest;
+  const std::filesystem::path profile_file = directory / detail::kProfileFile;
+  map.profile_ = read_records<ProfileEntry>(
+      CommittedBytes(profile_file, contents.profile, detail::kProfileFile), profile_file,
+      contents.profile, detail::kProfileFile, detail::kProfileMagic,
+      [](detail::ByteReader& reader) { return detail::decode_profile_entry(reader); });
+  check_increasing(distances_of(map.profile_), profile_file, "entry");
+
+  auto lazy = std::make_shared<Lazy>();
+  lazy->file = directory / detail::kLocalMapsFile;
+  lazy->descriptor = map.manifest_.descriptor_info;
+  lazy->options = options;
+  lazy->fd = open_committed(lazy->file, contents.local_maps, detail::kLocalMapsFile);
+  const std::size_t total = static_cast<std::size_t>(contents.local_maps.bytes);
+  auto read_exactly = [&](void* out, std::size_t size, std::size_t offset) {
+    if (::pread(lazy->fd, out, size, off_t(offset)) != ssize_t(size))
+      throw Error(lazy->file.string() + ": cannot read " + std::to_string(size) +
+                  " bytes at byte " + std::to_string(offset));
+  };
+  unsigned char file_header[detail::kFileHeaderBytes] = {};
+  if (total >= detail::kFileHeaderBytes) read_exactly(file_header, sizeof file_header, 0);
+  check_file_header(file_header, total, lazy->file, detail::kLocalMapsMagic);
+  // Each record's header and the distance that starts its payload, in one read.
+  map.distances_.resize(contents.local_maps.records);
+  lazy->spans = frame_records(
+      total, lazy->file, contents.local_maps, detail::kLocalMapsFile,
+      [&](std::size_t index, std::size_t offset, unsigned char* header) {
+        unsigned char start[detail::kRecordHeaderBytes + sizeof(double)] = {};
+        const std::size_t size = std::min(sizeof start, total - offset);
+        read_exactly(start, size, offset);
+        std::memcpy(header, start, detail::kRecordHeaderBytes);
+        std::uint32_t payload = 0;
+        std::memcpy(&payload, start, 4);
+        if (payload < sizeof(double) || size < sizeof start)
+          throw Error(lazy->file.string() + ": record " + std::to_string(index) + " (byte " +
+                      std::to_string(offset) + "): field distance: the record ends before it");
+        std::memcpy(&map.distances_[index], start + detail::kRecordHeaderBytes, sizeof(double));
+      });
+  check_increasing(map.distances_, lazy->file, "local map");
+  lazy->thread = std::thread([raw = lazy.get()] { raw->run(); });
+  map.lazy_ = std::move(lazy);
+  return map;
+}
+
+const std::vector<LocalMap>& Map::local_maps() const {
+  if (lazy_)
+    throw Error(directory_.string() + ": the map was opened to read its local maps on demand; "
+                "use local_map(index)");
+  return local_maps_;
+}
+
+std::shared_ptr<const LocalMap> Map::local_map(std::size_t index) const {
+  if (index >= distances_.size())
+    throw Error(directory_.string() + ": local map " + std::to_string(index) + " asked for; the map has " +
+                std::to_string(distances_.size()));
+  if (lazy_) return lazy_->get(index);
+  // A view that owns nothing: the loaded map holds its local maps for as long as it lives.
+  return std::shared_ptr<const LocalMap>(std::shared_ptr<const LocalMap>(), &local_maps_[index]);
+}
+
+void Map::prefetch(double distance) const {
+  if (!lazy_ || distances_.empty()) return;
+  {
+    std::lock_guard<std::mutex> lock(lazy_->mutex);
+    lazy_->wanted = nearest_local_map(distance);
+  }
+  lazy_->wake.notify_one();
+}
+
+bool Map::in_memory(std::size_t index) const {
+  if (!lazy_) return index < local_maps_.size();
+  std::lock_guard<std::mutex> lock(lazy_->mutex);
+  return lazy_->cache.count(index) != 0;
 }
 
 const ProfileEntry& Map::profile_at(double distance) const {
@@ -275,14 +498,13 @@ const ProfileEntry& Map::profile_at(double distance) const {
 }
 
 std::size_t Map::nearest_local_map(double distance) const {
-  if (local_maps_.empty()) throw Error(directory_.string() + ": the map has no local maps");
-  auto next = std::lower_bound(local_maps_.begin(), local_maps_.end(), distance,
-                               [](const LocalMap& m, double d) { return m.distance < d; });
-  if (next == local_maps_.end()) return local_maps_.size() - 1;
-  if (next == local_maps_.begin()) return 0;
+  if (distances_.empty()) throw Error(directory_.string() + ": the map has no local maps");
+  auto next = std::lower_bound(distances_.begin(), distances_.end(), distance);
+  if (next == distances_.end()) return distances_.size() - 1;
+  if (next == distances_.begin()) return 0;
   auto previous = std::prev(next);
-  const bool previous_closer = distance - previous->distance <= next->distance - distance;
-  return static_cast<std::size_t>((previous_closer ? previous : next) - local_maps_.begin());
+  const bool previous_closer = distance - *previous <= *next - distance;
+  return static_cast<std::size_t>((previous_closer ? previous : next) - distances_.begin());
 }
 
 void Map::check_compatible(const FeaturePipeline& pipeline) const {
