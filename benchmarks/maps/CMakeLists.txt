@@ -1,4 +1,4 @@
-# Writes a 1 km map (5,000 local maps of 500 ORB-sized features) and times loading it:
-# `bearnav-map-bench [--maps N] [--features N] [--dir DIR]`.
+# Writes 0.1, 1 and 10 km maps of 500 ORB-sized features per local map and prints open time and
+# peak RSS of each, and of a replay of a 10 km repeat's lookups: `bearnav-map-bench --help`.
 add_executable(bearnav-map-bench map_load_bench.cpp)
 target_link_libraries(bearnav-map-bench PRIVATE bearnav)

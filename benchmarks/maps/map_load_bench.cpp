@@ -1,9 +1,11 @@
-// How long a long map takes to load: the repeat loads the whole map before the robot moves.
+// How long a map takes to open and how much memory holding it costs, by the route's length.
 #include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <cstdio>
+#include <cmath>
 #include <cstring>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <stdexcept>
@@ -41,34 +43,70 @@ bearnav::LocalMap random_local_map(double distance, int features, bearnav::Split
   return local_map;
 }
 
-struct LoadTime {
-  double wall_s = 0.0;
-  double cpu_s = 0.0;
+// The kernel's peak resident set of this process (file-backed pages included), in MB.
+double peak_rss_mb() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line))
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+  throw std::runtime_error("/proc/self/status has no VmHWM line");
+}
+
+struct Measurement {
+  double open_s = 0.0;
+  double peak_mb = 0.0;
+  double slowest_step_ms = 0.0;  // replay only
   std::size_t features = 0;
 };
 
-LoadTime time_load(const fs::path& dir) {
-  LoadTime time;
-  const auto start = Clock::now();
-  const std::clock_t cpu_start = std::clock();
-  const bearnav::Map map = bearnav::Map::load(dir);
-  time.wall_s = seconds_since(start);
-  time.cpu_s = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
-  for (const auto& local_map : map.local_maps()) time.features += local_map.features.keypoints.size();
-  return time;
+// What a repeat does to the map at each step: the step is 5 cm (0.5 m/s at 10 Hz), and the robot
+// asks for the local map nearest to where it is after asking for the ones ahead to be read.
+Measurement replay(const bearnav::Map& map, Measurement measurement) {
+  constexpr double kStep = 0.05;
+  for (double distance = 0.0; distance <= map.length(); distance += kStep) {
+    const auto start = Clock::now();
+    map.prefetch(distance + 1.0);
+    const auto local_map = map.local_map(map.nearest_local_map(distance));
+    (void)map.profile_at(distance);
+    measurement.features += local_map->features.keypoints.size();
+    measurement.slowest_step_ms = std::max(measurement.slowest_step_ms, seconds_since(start) * 1e3);
+  }
+  return measurement;
 }
 
-// A load in a fresh process, as `bearnav repeat` does it: in this process the heap already holds
-// pages that earlier loads faulted in and freed, which hides most of the cost of allocating.
-LoadTime time_load_in_fresh_process(const fs::path& dir) {
+// One measurement in this (fresh) process: `how` is load, open or replay.
+Measurement measure(const fs::path& dir, const std::string& how) {
+  Measurement measurement;
+  const auto start = Clock::now();
+  if (how == "load") {
+    const bearnav::Map map = bearnav::Map::load(dir);
+    measurement.open_s = seconds_since(start);
+    for (const auto& local_map : map.local_maps())
+      measurement.features += local_map.features.keypoints.size();
+  } else if (how == "open" || how == "replay") {
+    const bearnav::Map map = bearnav::Map::open(dir);
+    measurement.open_s = seconds_since(start);
+    if (how == "replay") measurement = replay(map, measurement);
+  } else {
+    throw bearnav::Error("--measure: expected load, open or replay, got '" + how + "'");
+  }
+  measurement.peak_mb = peak_rss_mb();
+  return measurement;
+}
+
+// Each measurement in a fresh process, as `bearnav repeat` opens its map: in this process the
+// heap and the peak resident set already hold what earlier measurements touched.
+Measurement measure_in_fresh_process(const fs::path& dir, const std::string& how) {
   const std::string command = "'" + fs::read_symlink("/proc/self/exe").string() +
-                              "' --load-once '" + dir.string() + "'";
+                              "' --measure " + how + " --map '" + dir.string() + "'";
   FILE* child = ::popen(command.c_str(), "r");
-  LoadTime time;
-  if (!child || std::fscanf(child, "%lf %lf %zu", &time.wall_s, &time.cpu_s, &time.features) != 3 ||
+  Measurement m;
+  if (!child ||
+      std::fscanf(child, "%lf %lf %lf %zu", &m.open_s, &m.peak_mb, &m.slowest_step_ms,
+                  &m.features) != 4 ||
       ::pclose(child) != 0)
-    throw std::runtime_error("the load in a fresh process failed: " + command);
-  return time;
+    throw std::runtime_error("the measurement in a fresh process failed: " + command);
+  return m;
 }
 
 // The positive integer option `name`.
@@ -79,30 +117,7 @@ int count_option(const bearnav::cli::Args& args, const std::string& name) {
   return value;
 }
 
-int run(int argc, char** argv) {
-  bearnav::cli::Args args(
-      "bearnav map-bench [--maps N] [--features N] [--dir DIR]",
-      "Writes a long random map (by default 1 km: 5,000 local maps of 500 ORB-sized features) into "
-      "DIR, times loading it in fresh processes and in this one, and deletes it.");
-  args.option("maps", "N", "local maps, 0.2 m apart", "5000")
-      .option("features", "N", "features per local map", "500")
-      .option("dir", "DIR", "where the map is written (default: bearnav-map-bench in the "
-              "temporary folder)")
-      .option("load-once", "DIR",
-              "load the map in DIR once and print wall s, CPU s and feature count (what the "
-              "timed fresh processes run)");
-  if (!args.parse(argc, argv)) return 0;
-  if (const auto map_dir = args.get_optional("load-once")) {
-    const LoadTime time = time_load(*map_dir);
-    std::printf("%.6f %.6f %zu\n", time.wall_s, time.cpu_s, time.features);
-    return 0;
-  }
-  const int maps = count_option(args, "maps");
-  const int features = count_option(args, "features");
-  const fs::path dir =
-      args.get_optional("dir").value_or((fs::temp_directory_path() / "bearnav-map-bench").string());
-  fs::remove_all(dir);
-
+void write_map(const fs::path& dir, int maps, int features) {
   bearnav::MapManifest manifest;
   manifest.frontend = "orb";
   manifest.detector = {{"name", "orb"}, {"params", nlohmann::json::object()}};
@@ -110,56 +125,71 @@ int run(int argc, char** argv) {
   manifest.descriptor_info = {cv::NORM_HAMMING, CV_8U, 32};
   manifest.camera = {1024, 384, 1.0};
   manifest.robot = {{"name", "benchmark"}};
-
   bearnav::SplitMix64 random(42);
-  const auto write_start = Clock::now();
-  {
-    bearnav::MapWriter writer(dir, manifest);
-    writer.add_profile_entry({0.0, 0.5, 0.0});
-    for (int i = 0; i < maps; ++i) writer.add_local_map(random_local_map(0.2 * i, features, random));
-    writer.finish(0.2 * maps);
+  bearnav::MapWriter writer(dir, manifest, {false});
+  writer.add_profile_entry({0.0, 0.5, 0.0});
+  for (int i = 0; i < maps; ++i) {
+    writer.add_local_map(random_local_map(0.2 * i, features, random));
+    if (i % 1000 == 999) writer.commit(0.2 * (i + 1));  // the writer's buffer stays small
   }
-  const double write_s = seconds_since(write_start);
+  writer.finish(0.2 * maps);
+}
 
-  constexpr int kRuns = 5;
-  struct Figures {
-    std::vector<double> wall_s, cpu_s;
-    std::size_t features = 0;
-  };
-  auto record = [](Figures& figures, const LoadTime& time) {
-    figures.wall_s.push_back(time.wall_s);
-    figures.cpu_s.push_back(time.cpu_s);
-    figures.features = time.features;
-  };
-  Figures in_process, fresh;
-  for (int run = 0; run < kRuns; ++run) {
-    record(fresh, time_load_in_fresh_process(dir));
-    record(in_process, time_load(dir));
+int run(int argc, char** argv) {
+  bearnav::cli::Args args(
+      "bearnav map-bench [--features N] [--dir DIR] [--full-load-up-to KM]",
+      "Writes random maps of 0.1, 1 and 10 km (local maps 0.2 m apart) into DIR and prints, each "
+      "measured in a fresh process, the time to open a map as a repeat does and the peak resident "
+      "set (VmHWM), the same for a full load that checks every record (what `bearnav map info` "
+      "does), and for 10 km a replay of the lookups a 10 km repeat makes; then deletes them.");
+  args.option("features", "N", "features per local map", "500")
+      .option("dir", "DIR", "where the maps are written (default: bearnav-map-bench in the "
+              "temporary folder)")
+      .option("full-load-up-to", "KM", "time full loads only of maps up to this long", "1")
+      .option("measure", "HOW", "load, open or replay the map in --map once and print open s, "
+              "peak MB, slowest step ms and features (what the fresh processes run)")
+      .option("map", "DIR", "the map --measure reads");
+  if (!args.parse(argc, argv)) return 0;
+  if (const auto how = args.get_optional("measure")) {
+    const Measurement m = measure(args.get("map"), *how);
+    std::printf("%.6f %.3f %.3f %zu\n", m.open_s, m.peak_mb, m.slowest_step_ms, m.features);
+    return 0;
   }
-  for (Figures* figures : {&in_process, &fresh}) {
-    std::sort(figures->wall_s.begin(), figures->wall_s.end());
-    std::sort(figures->cpu_s.begin(), figures->cpu_s.end());
+  const int features = count_option(args, "features");
+  const double full_load_km = std::stod(args.get("full-load-up-to"));
+  const fs::path root =
+      args.get_optional("dir").value_or((fs::temp_directory_path() / "bearnav-map-bench").string());
+  fs::remove_all(root);
+  std::cout << std::fixed << std::setprecision(3) << features
+            << " features per local map, 0.2 m apart; each figure from a fresh process, page "
+               "cache warm\n";
+  for (const double km : {0.1, 1.0, 10.0}) {
+    const int maps = int(std::lround(km * 1000.0 / 0.2));
+    const fs::path dir = root / (std::to_string(maps) + "-local-maps");
+    const auto write_start = Clock::now();
+    write_map(dir, maps, features);
+    const double write_s = seconds_since(write_start);
+    std::uintmax_t bytes = 0;
+    for (const auto& entry : fs::directory_iterator(dir)) bytes += entry.file_size();
+    std::cout << km << " km: " << maps << " local maps, " << bytes / 1e6
+              << " MB on disk, written in " << write_s << " s\n";
+    const Measurement open = measure_in_fresh_process(dir, "open");
+    std::cout << "  open (repeat):        " << open.open_s * 1e3 << " ms, peak RSS "
+              << open.peak_mb << " MB\n";
+    if (km <= full_load_km) {
+      const Measurement load = measure_in_fresh_process(dir, "load");
+      std::cout << "  load (all checked):   " << load.open_s * 1e3 << " ms, peak RSS "
+                << load.peak_mb << " MB\n";
+    }
+    if (km == 10.0) {
+      const Measurement replayed = measure_in_fresh_process(dir, "replay");
+      std::cout << "  replay of a repeat:   peak RSS " << replayed.peak_mb
+                << " MB, slowest step's map lookup " << replayed.slowest_step_ms << " ms ("
+                << replayed.features << " features handed out)\n";
+    }
+    fs::remove_all(dir);
   }
-  const std::size_t loaded_features = fresh.features;
-  const bearnav::MapSummary summary = bearnav::summarise(dir);
-
-  std::cout << std::fixed << std::setprecision(3) << "map:        " << dir.string() << "\n"
-            << "path:       " << summary.manifest.path_length / 1000.0 << " km, " << maps
-            << " local maps x " << features << " features (" << loaded_features
-            << " loaded)\n"
-            << "size:       " << summary.bytes_on_disk / 1e6 << " MB\n"
-            << "write:      " << write_s << " s (built in memory and written, one commit)\n"
-            << "load:       min " << fresh.wall_s.front() << " s, median " << fresh.wall_s[kRuns / 2]
-            << " s, max " << fresh.wall_s.back() << " s over " << kRuns
-            << " loads, each in a fresh process (page cache warm), every record's CRC32C checked\n"
-            << "load cpu:   median " << fresh.cpu_s[kRuns / 2]
-            << " s of CPU time, all threads (wall time grows when other work shares the cores)\n"
-            << "reload:     min " << in_process.wall_s.front() << " s, median "
-            << in_process.wall_s[kRuns / 2] << " s, cpu median " << in_process.cpu_s[kRuns / 2]
-            << " s: loads in this process, whose heap is already faulted in\n"
-            << "throughput: " << summary.bytes_on_disk / 1e6 / fresh.wall_s[kRuns / 2]
-            << " MB/s (fresh process)\n";
-  fs::remove_all(dir);
+  fs::remove_all(root);
   return 0;
 }
 
