@@ -1,6 +1,7 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "bearnav/engine.hpp"
 #include "command.hpp"
@@ -27,13 +28,16 @@ int repeat_command(int argc, char** argv) {
       throw Error("--traversals: expected an integer >= 1, got " + args.get("traversals"));
   }
   if (args.has("mode")) settings.mode = parse_repeat_mode(args.get("mode"));
-  const Map map = Map::load(args.get("map"));
+  // Opened, not loaded: the local maps are read around the robot, so memory does not grow with
+  // the route (`bearnav map info` checks a whole map).
+  const Map map = Map::open(args.get("map"));
   const PluginRegistry registry = make_registry(config);
 
   // Opened at the first step, so that a repeat refused before it starts (an incompatible map or
   // robot) leaves no header-only telemetry file.
   std::unique_ptr<TelemetryWriter> telemetry;
-  std::vector<TelemetryRecord> steps;
+  // The loop errors need only the first step; the rest streams to the telemetry file.
+  std::optional<TelemetryRecord> first_step;
   RunHooks hooks;
   hooks.stop = stop_on_interrupt();
   hooks.on_status = [](const std::string& line) { std::cerr << line << std::endl; };
@@ -41,17 +45,17 @@ int repeat_command(int argc, char** argv) {
     if (!telemetry && args.has("telemetry"))
       telemetry = std::make_unique<TelemetryWriter>(args.get("telemetry"));
     if (telemetry) telemetry->write(*snapshot.record);
-    steps.push_back(*snapshot.record);
+    if (!first_step) first_step = *snapshot.record;
   };
   const RepeatResult result = repeat_from_config(config, registry, map, settings, hooks);
 
   std::cout << std::fixed << std::setprecision(3) << "repeated " << result.loops.size() << " of "
             << settings.traversals << " traversals of " << map.length() << " m ("
             << to_string(settings.mode) << ") in " << result.duration << " s\n";
-  const bool has_ground_truth = !steps.empty() && steps.front().ground_truth &&
-                                !map.local_maps().empty() && map.local_maps().front().ground_truth;
+  const bool has_ground_truth = first_step && first_step->ground_truth &&
+                                map.local_map_count() > 0 && map.local_map(0)->ground_truth;
   if (has_ground_truth) {
-    const ClosedLoopRecord record = evaluate_closed_loop(map, std::move(steps), result);
+    const ClosedLoopRecord record = evaluate_closed_loop(map, {*first_step}, result);
     for (std::size_t loop = 0; loop < record.loop_errors.size(); ++loop)
       std::cout << (loop == 0 ? "start:  " : "loop " + std::to_string(loop) + ": ")
                 << "error " << record.loop_errors[loop].total() << " m (longitudinal "

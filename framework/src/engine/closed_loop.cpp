@@ -101,8 +101,8 @@ std::optional<Pose2D> taught_pose_at(const Map& map, double distance) {
 
 ClosedLoopRecord evaluate_closed_loop(const Map& map, std::vector<TelemetryRecord> steps,
                                       RepeatResult result) {
-  if (map.local_maps().empty()) throw Error("the map has no local maps to evaluate against");
-  const Pose2D start = ground_truth_of(map.local_maps().front());
+  if (map.local_map_count() == 0) throw Error("the map has no local maps to evaluate against");
+  const Pose2D start = ground_truth_of(*map.local_map(0));
   if (steps.empty() || !steps.front().ground_truth)
     throw Error("the repeat recorded no ground truth; closed-loop errors need a simulator");
   ClosedLoopRecord record;

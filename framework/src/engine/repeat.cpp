@@ -58,7 +58,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
   if (use_vision) {
     map.check_compatible(aligner.pipeline());
     check_camera(map, camera);
-    if (map.local_maps().empty()) throw Error("the map holds no local maps to steer by");
+    if (map.local_map_count() == 0) throw Error("the map holds no local maps to steer by");
   }
   const double length = map.length();
   if (!(length > 0.0)) throw Error("the map's path has zero length; nothing to repeat");
@@ -112,19 +112,23 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
       record.odometry = odometry.pose;
       record.ground_truth = ground_truth;
       record.map_index = use_vision ? map.nearest_local_map(distance) : 0;
+      // An opened map reads the local maps ahead on its own thread, so the step finds them read.
+      if (use_vision) map.prefetch(distance);
       record.features = record.matches = record.votes = 0;
       record.conclusive = record.camera_fresh = false;
       record.shift_px = record.bearing_rad = record.correction = 0.0;
       record.camera_age = 0.0;
 
       StepSnapshot snapshot;
+      std::shared_ptr<const LocalMap> local_map;  // held for the step's observers
       Features view;
       AlignResult aligned;
       if (use_vision) {
         const CameraFrame frame =
             detail::current_frame(robot, safety, &record.camera_age, &record.camera_fresh);
         snapshot.image = frame.image;
-        snapshot.local_map = &map.local_maps()[record.map_index];
+        local_map = map.local_map(record.map_index);
+        snapshot.local_map = local_map.get();
         // A frame older than camera_timeout shows where the robot was, not where it is.
         if (record.camera_fresh) {
           view = aligner.pipeline().extract(frame.image);
