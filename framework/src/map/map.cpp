@@ -274,6 +274,17 @@ std::vector<double> distances_of(const std::vector<Record>& records) {
   return distances;
 }
 
+std::vector<ProfileEntry> read_profile(const std::filesystem::path& directory,
+                                       const detail::ManifestContents& contents) {
+  const std::filesystem::path file = directory / detail::kProfileFile;
+  std::vector<ProfileEntry> profile = read_records<ProfileEntry>(
+      CommittedBytes(file, contents.profile, detail::kProfileFile), file, contents.profile,
+      detail::kProfileFile, detail::kProfileMagic,
+      [](detail::ByteReader& reader) { return detail::decode_profile_entry(reader); });
+  check_increasing(distances_of(profile), file, "entry");
+  return profile;
+}
+
 // A local map that owns its descriptors and thumbnail, for the lazy path.
 LocalMap own_local_map(detail::DecodedLocalMap& decoded) {
   LocalMap local_map = std::move(decoded.local_map);
@@ -300,12 +311,7 @@ Map Map::load(const std::filesystem::path& directory) {
   Map map;
   map.directory_ = directory;
   map.manifest_ = contents.manifest;
-  const std::filesystem::path profile_file = directory / detail::kProfileFile;
-  map.profile_ = read_records<ProfileEntry>(
-      CommittedBytes(profile_file, contents.profile, detail::kProfileFile), profile_file,
-      contents.profile, detail::kProfileFile, detail::kProfileMagic,
-      [](detail::ByteReader& reader) { return detail::decode_profile_entry(reader); });
-  check_increasing(distances_of(map.profile_), profile_file, "entry");
+  map.profile_ = read_profile(directory, contents);
   const std::filesystem::path local_maps_file = directory / detail::kLocalMapsFile;
   const DescriptorInfo descriptor = map.manifest_.descriptor_info;
   const CommittedBytes local_map_bytes(local_maps_file, contents.local_maps,
@@ -416,12 +422,7 @@ Map Map::open(const std::filesystem::path& directory, LazyOptions options) {
   Map map;
   map.directory_ = directory;
   map.manifest_ = contents.manifest;
-  const std::filesystem::path profile_file = directory / detail::kProfileFile;
-  map.profile_ = read_records<ProfileEntry>(
-      CommittedBytes(profile_file, contents.profile, detail::kProfileFile), profile_file,
-      contents.profile, detail::kProfileFile, detail::kProfileMagic,
-      [](detail::ByteReader& reader) { return detail::decode_profile_entry(reader); });
-  check_increasing(distances_of(map.profile_), profile_file, "entry");
+  map.profile_ = read_profile(directory, contents);
 
   auto lazy = std::make_shared<Lazy>();
   lazy->file = directory / detail::kLocalMapsFile;
