@@ -79,9 +79,12 @@ StepView make_step_view(const StepSnapshot& snapshot, int max_width) {
 nlohmann::json taught_path_json(const Map& map) {
   nlohmann::json odometry = nlohmann::json::array();
   nlohmann::json ground_truth = nlohmann::json::array();
-  for (const LocalMap& local : map.local_maps()) {
-    odometry.push_back(point(local.odometry_pose.x, local.odometry_pose.y));
-    if (local.ground_truth) ground_truth.push_back(point(local.ground_truth->x, local.ground_truth->y));
+  // Through local_map(i), which a map opened for a repeat serves from disk: a long route's path
+  // is read once here rather than held.
+  for (std::size_t i = 0; i < map.local_map_count(); ++i) {
+    const std::shared_ptr<const LocalMap> local = map.local_map(i);
+    odometry.push_back(point(local->odometry_pose.x, local->odometry_pose.y));
+    if (local->ground_truth) ground_truth.push_back(point(local->ground_truth->x, local->ground_truth->y));
   }
   return {{"odometry", std::move(odometry)}, {"ground_truth", std::move(ground_truth)}};
 }
