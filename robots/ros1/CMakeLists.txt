@@ -13,7 +13,7 @@ if(NOT ROSCPP_FOUND OR NOT EXISTS /usr/include/sensor_msgs/Image.h OR
   return()
 endif()
 bearnav_add_plugin(NAME ros1 SOURCES src/ros1_backend.cpp src/ros1_plugin.cpp
-  LIBRARIES PkgConfig::ROSCPP)
+  LIBRARIES PkgConfig::ROSCPP bearnav::tools)  # draw_alignment, for the debug picture
 target_include_directories(bearnav_plugin_ros1 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(bearnav_plugin_ros1 PRIVATE -Wall -Wextra)
 set(BEARNAV_HAVE_ROS1 ON CACHE INTERNAL "the ros1 plugin is built")

@@ -26,7 +26,6 @@ idlc_generate(TARGET bearnav_ros2_msgs
 bearnav_add_plugin(NAME ros2 SOURCES
   src/dds_participant.cpp
   src/image_decoding.cpp
-  src/odometry_tracker.cpp
   src/ros_names.cpp
   src/ros2_backend.cpp
   src/ros2_plugin.cpp

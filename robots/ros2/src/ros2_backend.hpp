@@ -5,8 +5,8 @@
 #include <string>
 
 #include "bearnav/robot.hpp"
+#include "bearnav/ros_messages.hpp"
 #include "dds_participant.hpp"
-#include "odometry_tracker.hpp"
 
 namespace bearnav::ros2 {
 
@@ -55,7 +55,7 @@ class Ros2Backend : public RobotBackend {
   void check_qos(dds_entity_t endpoint, const std::string& topic, bool reader) const;
 
   Settings settings_;
-  OdometryTracker odometry_;
+  RosOdometryTracker odometry_;
   DdsParticipant participant_;
   dds_entity_t image_reader_;
   dds_entity_t odometry_reader_;
