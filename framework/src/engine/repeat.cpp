@@ -165,12 +165,9 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
     }
     result.duration = clock.elapsed() - run_start;
     result.overruns = clock.overruns();
-  } catch (const std::exception& e) {
-    observers.stopped(record, std::string("stopped: ") + e.what());
-    throw;  // the guard stops the robot while this unwinds
   } catch (...) {
-    observers.stopped(record, "stopped by an unknown error");
-    throw;
+    observers.stopped(record);
+    throw;  // the guard stops the robot while this unwinds
   }
   observers.end(result.interrupted ? "interrupted" : result.stalled ? "stalled" : "finished");
   return result;

@@ -223,7 +223,14 @@ void ObserverFanout::step(const StepSnapshot& snapshot) {
     call(robot_failed_, "robot debug output", [&] { robot_observer_->on_step(snapshot); });
 }
 
-void ObserverFanout::stopped(TelemetryRecord last, const std::string& message) {
+void ObserverFanout::stopped(TelemetryRecord last) {
+  std::string message = "stopped by an unknown error";
+  try {
+    throw;
+  } catch (const std::exception& e) {
+    message = std::string("stopped: ") + e.what();
+  } catch (...) {
+  }
   last.command = {};
   last.correction = 0.0;
   StepSnapshot snapshot;

@@ -99,9 +99,9 @@ class ObserverFanout {
   ObserverFanout(RobotBackend& robot, const RunHooks& hooks, bool teaching);
   void step(const StepSnapshot& snapshot);
   void end(const std::string& message);
-  // The run failed: one last record with the zero command the guard is about to send (and the
-  // sensor ages that made it), then end().
-  void stopped(TelemetryRecord last, const std::string& message);
+  // Called from a catch handler when the run failed: one last record with the zero command the
+  // guard is about to send (and the sensor ages that made it), then end() with the error.
+  void stopped(TelemetryRecord last);
 
  private:
   const RunHooks& hooks_;

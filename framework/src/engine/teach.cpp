@@ -127,12 +127,9 @@ TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWri
       throw NothingRecorded(why.str());
     }
     writer.finish(result.path_length);
-  } catch (const std::exception& e) {
-    observers.stopped(record, std::string("stopped: ") + e.what());
-    throw;  // the guard stops the robot while this unwinds
   } catch (...) {
-    observers.stopped(record, "stopped by an unknown error");
-    throw;
+    observers.stopped(record);
+    throw;  // the guard stops the robot while this unwinds
   }
   observers.end(result.interrupted ? "interrupted" : "finished");
   return result;
