@@ -12,11 +12,11 @@ if [ -z "$chromium" ]; then
   exit 77
 fi
 rm -rf "$out" && mkdir -p "$out"
-profile=$(mktemp -d)
+profiles=$(mktemp -d)
 repeat_pid=
 cleanup() {
   [ -n "$repeat_pid" ] && kill -INT "$repeat_pid" 2>/dev/null && wait "$repeat_pid"
-  rm -rf "$profile"
+  rm -rf "$profiles"
 }
 trap cleanup EXIT
 fail() { echo "FAIL: $*"; exit 1; }
@@ -36,11 +36,13 @@ done
 [ -n "$url" ] || fail "repeat never printed the view's address"
 echo "view at $url"
 
+# Each load gets a profile of its own: a launch that finds another's profile still locked by a
+# lingering child hands over to it and hangs.
 browse() {
-  timeout 90 "$chromium" --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
+  timeout 60 "$chromium" --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
     --disable-background-networking --disable-component-update --disable-sync \
-    --user-data-dir="$profile" --window-size=1400,950 --virtual-time-budget=2500 "$@" "$url" \
-    2>> "$out/chromium.log"
+    --user-data-dir="$(mktemp -d -p "$profiles")" --window-size=1400,950 \
+    --virtual-time-budget=2500 "$@" "$url" 2>> "$out/chromium.log"
 }
 # The page's own summary of what it drew, as JSON.
 page_state() {
@@ -53,7 +55,8 @@ first=$(page_state)
 sleep 1
 second=$(page_state)
 [ -n "$second" ] || fail "no #page-state in the second DOM dump"
-browse --screenshot="$out/view.png" > /dev/null
+browse --screenshot="$out/view.png" > /dev/null || true
+[ -s "$out/view.png" ] || browse --screenshot="$out/view.png" > /dev/null || true
 echo "first load:  $first"
 echo "second load: $second"
 
