@@ -57,11 +57,13 @@ second=$(page_state)
 [ -n "$second" ] || fail "no #page-state in the second DOM dump"
 # The screenshot is an artifact for people, not an assertion (the checks above and below read the
 # page's own state): on some machines headless Chromium's screenshot of a page that keeps polling
-# never completes under a virtual-time budget, so it is taken after a fixed wall time instead.
-timeout 60 "$chromium" --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
-  --disable-background-networking --disable-component-update --disable-sync \
-  --user-data-dir="$(mktemp -d -p "$profiles")" --window-size=1400,950 --timeout=4000 \
-  --screenshot="$out/view.png" "$url" > /dev/null 2>> "$out/chromium.log" || true
+# never completes under a virtual-time budget; then one is taken after a fixed wall time instead.
+browse --screenshot="$out/view.png" > /dev/null || true
+[ -s "$out/view.png" ] ||
+  timeout 60 "$chromium" --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
+    --disable-background-networking --disable-component-update --disable-sync \
+    --user-data-dir="$(mktemp -d -p "$profiles")" --window-size=1400,950 --timeout=4000 \
+    --screenshot="$out/view.png" "$url" > /dev/null 2>> "$out/chromium.log" || true
 echo "first load:  $first"
 echo "second load: $second"
 

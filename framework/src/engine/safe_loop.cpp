@@ -150,8 +150,11 @@ void wait_for_sensors(RobotGuard& robot, ControlClock& clock, const SafetySettin
                       bool need_camera, const RunHooks& hooks) {
   bool announced = false;
   while (true) {
-    const auto [odometry, camera] = robot.locked([&](RobotBackend& r) {
-      return std::pair{r.odometry().has_value(), !need_camera || !r.camera_frame().image.empty()};
+    // Plain variables, not a structured binding: C++17 lambdas cannot capture those.
+    bool odometry = false, camera = false;
+    robot.locked([&](RobotBackend& r) {
+      odometry = r.odometry().has_value();
+      camera = !need_camera || !r.camera_frame().image.empty();
     });
     if (odometry && camera) return;
     std::vector<std::string> missing;
