@@ -39,7 +39,7 @@ echo "view at $url"
 # Each load gets a profile of its own: a launch that finds another's profile still locked by a
 # lingering child hands over to it and hangs.
 browse() {
-  timeout 60 "$chromium" --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
+  timeout 45 "$chromium" --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
     --disable-background-networking --disable-component-update --disable-sync \
     --user-data-dir="$(mktemp -d -p "$profiles")" --window-size=1400,950 \
     --virtual-time-budget=2500 "$@" "$url" 2>> "$out/chromium.log"
@@ -60,7 +60,7 @@ second=$(page_state)
 # never completes under a virtual-time budget; then one is taken after a fixed wall time instead.
 browse --screenshot="$out/view.png" > /dev/null || true
 [ -s "$out/view.png" ] ||
-  timeout 60 "$chromium" --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
+  timeout 45 "$chromium" --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
     --disable-background-networking --disable-component-update --disable-sync \
     --user-data-dir="$(mktemp -d -p "$profiles")" --window-size=1400,950 --timeout=4000 \
     --screenshot="$out/view.png" "$url" > /dev/null 2>> "$out/chromium.log" || true
