@@ -25,7 +25,7 @@ add_dependencies(fuzz_config bearnav_plugin_orb bearnav_plugin_agast bearnav_plu
 bearnav_add_fuzzer(NAME fuzz_map SOURCES fuzz_map.cpp)
 
 bearnav_add_fuzzer(NAME fuzz_pairs_csv SOURCES fuzz_pairs_csv.cpp
-  ${PROJECT_SOURCE_DIR}/benchmarks/harness/dataset.cpp)
+  ${PROJECT_SOURCE_DIR}/benchmarks/harness/dataset.cpp LIBRARIES bearnav_tools)
 target_include_directories(fuzz_pairs_csv PRIVATE ${PROJECT_SOURCE_DIR}/benchmarks/harness)
 
 find_package(CycloneDDS QUIET)
