@@ -402,6 +402,16 @@ RunHooks stop_after(LiveRobot& robot, int steps, int slow_step, double slow_seco
   return hooks;
 }
 
+// Commands that went out while the slow step (between the 5th and 6th advance) ran and match.
+template <class Match>
+int sent_during_slow_step(const LiveRobot& robot, Match&& match) {
+  const auto slow_begin = robot.advances[4], slow_end = robot.advances[5];
+  int count = 0;
+  for (const auto& sent : robot.commands)
+    if (sent.at > slow_begin && sent.at < slow_end && match(sent.velocity)) ++count;
+  return count;
+}
+
 TEST(Safety, AnOverrunIsAbsorbedNotPaidBackInABurst) {
   test::TempDir temp;
   const Map map = teach_fake(temp.path() / "map");
@@ -419,11 +429,7 @@ TEST(Safety, AnOverrunIsAbsorbedNotPaidBackInABurst) {
     EXPECT_GT(std::chrono::duration<double>(robot.advances[i] - robot.advances[i - 1]).count(), 0.05)
         << "step " << i;
   // While the slow step ran, the keeper re-sent the last command at the control rate.
-  const auto slow_begin = robot.advances[4], slow_end = robot.advances[5];
-  int during = 0;
-  for (const auto& sent : robot.commands)
-    if (sent.at > slow_begin && sent.at < slow_end && sent.velocity.linear > 0) ++during;
-  EXPECT_GE(during, 1);
+  EXPECT_GE(sent_during_slow_step(robot, [](const Velocity& v) { return v.linear > 0; }), 1);
 }
 
 TEST(Safety, AStepThatOverrunsSeveralPeriodsStopsALiveRobot) {
@@ -435,12 +441,7 @@ TEST(Safety, AStepThatOverrunsSeveralPeriodsStopsALiveRobot) {
   settings.safety.camera_timeout = 1.0;
   settings.safety.sensor_timeout = 1.0;
   repeat(robot, aligner, map, settings, stop_after(robot, 12, 5, 0.6));  // beyond max_overrun_periods 3
-  const auto slow_begin = robot.advances[4], slow_end = robot.advances[5];
-  bool zero_during_slow_step = false;
-  for (const auto& sent : robot.commands)
-    if (sent.at > slow_begin && sent.at < slow_end && stopped(sent.velocity))
-      zero_during_slow_step = true;
-  EXPECT_TRUE(zero_during_slow_step);
+  EXPECT_GE(sent_during_slow_step(robot, stopped), 1);
 }
 
 }  // namespace
