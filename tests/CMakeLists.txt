@@ -4,7 +4,7 @@ include(GoogleTest)
 # Real recorded data lives beside the repository; tests that need it skip when it is absent.
 get_filename_component(BEARNAV_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
 
-add_library(bearnav_test_support STATIC support/test_support.cpp)
+add_library(bearnav_test_support STATIC support/test_support.cpp support/test_robot.cpp)
 target_include_directories(bearnav_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(bearnav_test_support PUBLIC bearnav bearnav_tools GTest::gtest)
 target_compile_definitions(bearnav_test_support PUBLIC

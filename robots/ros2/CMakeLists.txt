@@ -25,11 +25,9 @@ idlc_generate(TARGET bearnav_ros2_msgs
 
 bearnav_add_plugin(NAME ros2 SOURCES
   src/dds_participant.cpp
-  src/image_decoding.cpp
-  src/ros_names.cpp
   src/ros2_backend.cpp
   src/ros2_plugin.cpp
-  LIBRARIES bearnav_ros2_msgs CycloneDDS::ddsc)
+  LIBRARIES bearnav_ros2_msgs CycloneDDS::ddsc bearnav::tools)  # tools: the debug picture
 target_include_directories(bearnav_plugin_ros2 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(bearnav_plugin_ros2 PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra>)
 # The generated type descriptors stay private to the plugin, like its C++ symbols.

@@ -1,9 +1,7 @@
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
-#include <signal.h>
 #include <sys/socket.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -14,6 +12,7 @@
 #include <vector>
 
 #include "bearnav/map.hpp"
+#include "test_robot.hpp"
 #include "test_support.hpp"
 
 namespace bearnav {
@@ -44,34 +43,6 @@ bool port_open(int port) {
   return open;
 }
 
-// A child process with the test's ROS environment, ended (SIGINT, then SIGKILL) when destroyed.
-class Process {
- public:
-  explicit Process(std::vector<std::string> command) {
-    pid_ = fork();
-    if (pid_ == 0) {
-      std::vector<char*> args;
-      for (std::string& word : command) args.push_back(word.data());
-      args.push_back(nullptr);
-      execv(args[0], args.data());
-      _exit(127);
-    }
-  }
-  ~Process() {
-    if (pid_ <= 0) return;
-    kill(pid_, SIGINT);
-    for (int i = 0; i < 50; ++i) {
-      if (waitpid(pid_, nullptr, WNOHANG) == pid_) return;
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    kill(pid_, SIGKILL);
-    waitpid(pid_, nullptr, 0);
-  }
-
- private:
-  pid_t pid_ = -1;
-};
-
 // A rosmaster on a free loopback port, with ROS_MASTER_URI and ROS_IP set for this process and
 // its children.
 class LoopbackRos {
@@ -81,8 +52,8 @@ class LoopbackRos {
     setenv("ROS_MASTER_URI", uri.c_str(), 1);
     setenv("ROS_IP", "127.0.0.1", 1);
     setenv("ROS_HOME", home_.path().c_str(), 1);
-    master_.emplace(std::vector<std::string>{BEARNAV_ROSMASTER, "--core", "-p",
-                                             std::to_string(port_)});
+    master_.emplace(
+        std::vector<std::string>{BEARNAV_ROSMASTER, "--core", "-p", std::to_string(port_)});
     for (int i = 0; i < 100 && !port_open(port_); ++i)
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
@@ -92,42 +63,21 @@ class LoopbackRos {
  private:
   int port_;
   test::TempDir home_;
-  std::optional<Process> master_;
+  std::optional<test::ChildProcess> master_;
 };
 
-struct RobotResult {
-  int commands = 0;
-  double linear = NAN, angular = NAN, theta = NAN, x = NAN;
-  int votes = 0, conclusive_votes = 0, pictures = 0;  // bearnav's debug topics
-};
-RobotResult read_result(const fs::path& file) {
-  RobotResult r;
-  std::ifstream(file) >> r.commands >> r.linear >> r.angular >> r.theta >> r.x >> r.votes >>
-      r.conclusive_votes >> r.pictures;
-  return r;
-}
-
-fs::path write_config(const fs::path& dir, bool debug = false) {
-  const fs::path file = dir / (debug ? "ros1-debug.json" : "ros1.json");
-  std::ofstream(file) << R"({"feature": {"detector": "orb"},
-    "robot": {"name": "ros1", "params": {"camera": {"width": 320, "height": 240, "hfov_deg": 60.0},
-              "debug": {"enabled": )" << (debug ? "true" : "false") << R"(}}},
-    "map": {"fsync": false}})";
-  return file;
-}
-
-std::string bearnav(const std::string& arguments) {
-  return (test::bin_dir() / "bearnav").string() + " " + arguments;
+fs::path config(const fs::path& dir, bool debug = false) {
+  return test::write_test_robot_config(dir, "ros1", nlohmann::json::object(), debug);
 }
 
 // A teach over the test robot's straight run; returns the map folder.
 fs::path teach(const LoopbackRos& ros) {
   const fs::path result = ros.dir() / "teach.txt";
-  Process robot({BEARNAV_ROS1_TEST_ROBOT, "teach", "0", "2.5", result.string()});
+  test::ChildProcess robot({BEARNAV_ROS1_TEST_ROBOT, "teach", "0", "2.5", result.string()});
   std::string output;
   const fs::path map = ros.dir() / "map";
-  EXPECT_EQ(test::run_command(bearnav("teach --config " + write_config(ros.dir()).string() +
-                                      " --map " + map.string()),
+  EXPECT_EQ(test::run_command(test::bearnav_command("teach --config " + config(ros.dir()).string() +
+                                                    " --map " + map.string()),
                               &output),
             0)
       << output;
@@ -148,19 +98,20 @@ TEST(Ros1Robot, TeachesAndRepeatsOverLoopback) {
   const fs::path result = ros.dir() / "repeat.txt";
   std::string output;
   {
-    Process robot({BEARNAV_ROS1_TEST_ROBOT, "repeat", "0.1", "0", result.string()});
-    ASSERT_EQ(test::run_command(bearnav("repeat --config " + write_config(ros.dir(), true).string() +
+    test::ChildProcess robot({BEARNAV_ROS1_TEST_ROBOT, "repeat", "0.1", "0", result.string()});
+    ASSERT_EQ(test::run_command(
+                  test::bearnav_command("repeat --config " + config(ros.dir(), true).string() +
                                         " --map " + map_dir.string()),
-                                &output),
+                  &output),
               0)
         << output;
     std::this_thread::sleep_for(std::chrono::milliseconds(400));
   }
-  const RobotResult robot = read_result(result);
-  std::cout << "ros1 repeat from 0.1 rad: heading at the end " << robot.theta << " rad, "
-            << robot.x << " m of " << map.length() << " m, " << robot.commands << " commands; "
-            << "debug: " << robot.votes << " votes (" << robot.conclusive_votes
-            << " conclusive), " << robot.pictures << " match pictures\n";
+  const auto robot = test::TestRobotReport::read(result);
+  std::cout << "ros1 repeat from 0.1 rad: heading at the end " << robot.theta << " rad, " << robot.x
+            << " m of " << map.length() << " m, " << robot.commands << " commands; "
+            << "debug: " << robot.votes << " votes (" << robot.conclusive_votes << " conclusive), "
+            << robot.pictures << " match pictures\n";
   EXPECT_GT(robot.commands, 10);
   EXPECT_EQ(robot.linear, 0.0) << "the robot's last command was not a stop";
   EXPECT_LT(std::abs(robot.theta), 0.05) << output;
@@ -178,16 +129,18 @@ TEST(Ros1Robot, SilentOdometryStopsTheRobotWithAnError) {
   const fs::path result = ros.dir() / "silent.txt";
   std::string output;
   {
-    Process robot({BEARNAV_ROS1_TEST_ROBOT, "silent-odometry", "0", "0", result.string()});
-    EXPECT_NE(test::run_command(bearnav("repeat --config " + write_config(ros.dir()).string() +
-                                        " --map " + map_dir.string()),
-                                &output),
-              0);
+    test::ChildProcess robot(
+        {BEARNAV_ROS1_TEST_ROBOT, "silent-odometry", "0", "0", result.string()});
+    EXPECT_NE(
+        test::run_command(test::bearnav_command("repeat --config " + config(ros.dir()).string() +
+                                                " --map " + map_dir.string()),
+                          &output),
+        0);
     std::this_thread::sleep_for(std::chrono::milliseconds(400));
   }
   std::cout << "silent odometry: " << output;
   EXPECT_NE(output.find("odom"), std::string::npos) << output;
-  const RobotResult robot = read_result(result);
+  const auto robot = test::TestRobotReport::read(result);
   EXPECT_GT(robot.commands, 0);
   EXPECT_EQ(robot.linear, 0.0) << "the robot's last command was not a stop";
   EXPECT_EQ(robot.angular, 0.0);
@@ -198,10 +151,11 @@ TEST(Ros1Robot, NoMasterIsOneLine) {
   setenv("ROS_IP", "127.0.0.1", 1);
   test::TempDir dir;
   std::string output;
-  EXPECT_NE(test::run_command(bearnav("teach --config " + write_config(dir.path()).string() +
-                                      " --map " + (dir.path() / "map").string()),
-                              &output),
-            0);
+  EXPECT_NE(
+      test::run_command(test::bearnav_command("teach --config " + config(dir.path()).string() +
+                                              " --map " + (dir.path() / "map").string()),
+                        &output),
+      0);
   EXPECT_NE(output.find("no ROS master at http://127.0.0.1:"), std::string::npos) << output;
 }
 

@@ -1,7 +1,6 @@
-// A ROS 1 robot for the ros1 backend's tests: a unicycle that follows /cmd_vel (zero when it has
-// not heard one for 0.5 s), publishes /odom and a camera that sees a distant panorama (the view
-// depends on the heading only), and while teaching plays an operator who drives straight ahead
-// and then publishes /teach_stop. Writes what it received to a result file as it goes.
+// A ROS 1 robot for the ros1 backend's tests: the test PanoramaRobot behind /cmd_vel, /odom at
+// 50 Hz, /camera/image_raw at 10 Hz and, while teaching, the operator's /joy_cmd_vel and
+// /teach_stop. Counts bearnav's debug topics and writes what it saw to a result file as it goes.
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
@@ -11,10 +10,9 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <string>
 
-#include "bearnav/synthetic.hpp"
+#include "test_robot.hpp"
 
 int main(int argc, char** argv) {
   if (argc != 5) {
@@ -22,8 +20,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string mode = argv[1];
-  double theta = std::stod(argv[2]);
-  const double teach_seconds = std::stod(argv[3]);
+  bearnav::test::PanoramaRobot robot(std::stod(argv[2]), std::stod(argv[3]));
   const std::string result_file = argv[4];
   ros::init(argc, argv, "test_robot", ros::init_options::NoRosout);
   ros::NodeHandle node;
@@ -31,14 +28,9 @@ int main(int argc, char** argv) {
   ros::Publisher camera = node.advertise<sensor_msgs::Image>("/camera/image_raw", 2);
   ros::Publisher teleop = node.advertise<geometry_msgs::Twist>("/joy_cmd_vel", 10);
   ros::Publisher teach_stop = node.advertise<std_msgs::Bool>("/teach_stop", 10);
-  geometry_msgs::Twist command;
-  ros::Time heard;
-  int commands = 0;
   ros::Subscriber cmd_vel = node.subscribe<geometry_msgs::Twist>(
       "/cmd_vel", 10, [&](const geometry_msgs::TwistConstPtr& twist) {
-        command = *twist;
-        heard = ros::Time::now();
-        ++commands;
+        robot.command(twist->linear.x, twist->angular.z, ros::Time::now().toSec());
       });
 
   // bearnav's debug output, when it publishes any.
@@ -54,67 +46,50 @@ int main(int argc, char** argv) {
           ++pictures;
       });
 
-  const int width = 320, height = 240;
-  const double hfov = 60.0 * M_PI / 180.0;
-  const double focal = width / 2.0 / std::tan(hfov / 2);
-  const cv::Mat panorama = bearnav::synthetic_pair(cv::Size(1600, height), 0, 7).map;
-  double x = 0, y = 0;
+  using bearnav::test::PanoramaRobot;
   ros::Rate rate(50);
   const ros::Time start = ros::Time::now();
-  ros::Time last = start;
   int step = 0;
   while (ros::ok()) {
     ros::spinOnce();
     const ros::Time now = ros::Time::now();
-    const double dt = (now - last).toSec();
-    last = now;
+    robot.advance_to(now.toSec());
     const double elapsed = (now - start).toSec();
-    const bool fresh = commands > 0 && (now - heard).toSec() < 0.5;
-    const double v = fresh ? command.linear.x : 0.0, w = fresh ? command.angular.z : 0.0;
-    x += v * std::cos(theta) * dt;
-    y += v * std::sin(theta) * dt;
-    theta += w * dt;
     if (!(mode == "silent-odometry" && elapsed > 3.0)) {
       nav_msgs::Odometry o;
       o.header.stamp = now;
-      o.pose.pose.position.x = x;
-      o.pose.pose.position.y = y;
-      o.pose.pose.orientation.z = std::sin(theta / 2);
-      o.pose.pose.orientation.w = std::cos(theta / 2);
+      o.pose.pose.position.x = robot.x();
+      o.pose.pose.position.y = robot.y();
+      o.pose.pose.orientation.z = std::sin(robot.theta() / 2);
+      o.pose.pose.orientation.w = std::cos(robot.theta() / 2);
       odom.publish(o);
     }
     if (step % 5 == 0) {
-      // Turned left by theta, the panorama moves right by f tan(theta).
-      const int left = int(std::lround(panorama.cols / 2 - width / 2 - focal * std::tan(theta)));
       sensor_msgs::Image image;
       image.header.stamp = now;
-      image.width = width;
-      image.height = height;
+      image.width = PanoramaRobot::kWidth;
+      image.height = PanoramaRobot::kHeight;
       image.encoding = "mono8";
-      image.step = width;
-      image.data.resize(std::size_t(width) * height);
-      for (int r = 0; r < height; ++r)
-        for (int c = 0; c < width; ++c)
-          image.data[std::size_t(r) * width + c] =
-              panorama.at<unsigned char>(r, std::clamp(left + c, 0, panorama.cols - 1));
+      image.step = PanoramaRobot::kWidth;
+      image.data = robot.view();
       camera.publish(image);
     }
     if (mode == "teach") {
       geometry_msgs::Twist operator_twist;
-      if (elapsed > 1.0 && elapsed < 1.0 + teach_seconds) operator_twist.linear.x = 0.3;
+      operator_twist.linear.x = robot.operator_speed(elapsed);
       teleop.publish(operator_twist);
-      if (elapsed > 1.5 + teach_seconds) {
+      if (robot.teach_over(elapsed)) {
         std_msgs::Bool stop;
         stop.data = true;
         teach_stop.publish(stop);
       }
     }
     if (step % 10 == 0) {
-      const std::string temp = result_file + ".tmp";
-      std::ofstream(temp) << commands << " " << command.linear.x << " " << command.angular.z
-                          << " " << theta << " " << x << " " << votes << " " << conclusive_votes
-                          << " " << pictures << "\n";
-      std::rename(temp.c_str(), result_file.c_str());
+      auto report = bearnav::test::report_of(robot);
+      report.votes = votes;
+      report.conclusive_votes = conclusive_votes;
+      report.pictures = pictures;
+      report.write(result_file);
     }
     ++step;
     rate.sleep();

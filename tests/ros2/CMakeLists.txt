@@ -21,3 +21,20 @@ idlc_generate(TARGET bearnav_ros2_test_msgs
 
 bearnav_add_test(NAME ros2_tests SOURCES ros2_robot_test.cpp
   LIBRARIES bearnav_ros2_test_msgs CycloneDDS::ddsc PLUGINS ros2)
+
+# The interop test against a robot on eProsima Fast DDS (ROS 2's default middleware), when Fast
+# DDS is installed (apt-get install libfastrtps-dev libfastcdr-dev).
+find_package(fastcdr QUIET)
+find_package(fastrtps QUIET)
+if(NOT fastrtps_FOUND OR NOT fastcdr_FOUND)
+  message(STATUS "ros2 tests: Fast DDS not found (apt-get install libfastrtps-dev libfastcdr-dev); "
+                 "the Fast DDS interop test is skipped")
+  bearnav_add_test(NAME ros2_fastdds_test SOURCES ros2_without_fastdds_test.cpp)
+  return()
+endif()
+add_executable(bearnav_ros2_fastdds_robot fastdds_robot.cpp)
+target_link_libraries(bearnav_ros2_fastdds_robot PRIVATE bearnav_test_support fastrtps fastcdr)
+bearnav_add_test(NAME ros2_fastdds_test SOURCES fastdds_interop_test.cpp PLUGINS ros2 orb histogram)
+target_compile_definitions(ros2_fastdds_test PRIVATE
+  BEARNAV_FASTDDS_TEST_ROBOT="$<TARGET_FILE:bearnav_ros2_fastdds_robot>")
+add_dependencies(ros2_fastdds_test bearnav_ros2_fastdds_robot bearnav_cli)

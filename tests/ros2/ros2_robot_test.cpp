@@ -20,7 +20,10 @@
 #include <vector>
 
 #include "bearnav/error.hpp"
+#include "bearnav/observer.hpp"
+#include "bearnav/pipeline.hpp"
 #include "bearnav/robot.hpp"
+#include "cyclone_loopback.hpp"
 #include "geometry_msgs.h"
 #include "nav_msgs.h"
 #include "sensor_msgs.h"
@@ -31,15 +34,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using bearnav::RobotBackend;
-
-// Loopback only, unicast discovery to ourselves, and room for more than the default 9
-// participants per domain on this host.
-constexpr const char* kLoopbackConfig =
-    "<CycloneDDS xmlns=\"https://cdds.io/config\"><Domain id=\"any\"><General><Interfaces>"
-    "<NetworkInterface name=\"lo\"/></Interfaces><AllowMulticast>false</AllowMulticast>"
-    "</General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
-    "<MaxAutoParticipantIndex>30</MaxAutoParticipantIndex><Peers><Peer address=\"127.0.0.1\"/>"
-    "</Peers></Discovery></Domain></CycloneDDS>";
 
 // Every wait in these tests gives up after this long.
 constexpr double kWaitSeconds = 3.0;
@@ -176,7 +170,7 @@ class Ros2Robot : public ::testing::Test {
       GTEST_SKIP() << "the ros2 robot plugin was not built: " << e.what();
     }
     // Before any participant exists, so that no socket leaves loopback.
-    setenv("CYCLONEDDS_URI", kLoopbackConfig, 1);
+    setenv("CYCLONEDDS_URI", bearnav::test::kCycloneLoopbackConfig, 1);
   }
 
   static std::shared_ptr<RobotBackend> make_robot(nlohmann::json params) {
@@ -427,7 +421,7 @@ TEST_F(Ros2Robot, FramesThatDoNotFitTheCameraAreClearErrors) {
   const std::string wrong_size = error_for(32, 24, "mono8", 32 * 24);
   EXPECT_NE(wrong_size.find("32x24"), std::string::npos) << wrong_size;
   EXPECT_NE(wrong_size.find("64x48"), std::string::npos) << wrong_size;
-  EXPECT_NE(wrong_size.find("rt/camera/image_raw"), std::string::npos) << wrong_size;
+  EXPECT_NE(wrong_size.find("on /camera/image_raw"), std::string::npos) << wrong_size;
   const std::string wrong_encoding = error_for(64, 48, "yuv422", 64 * 48 * 2);
   EXPECT_NE(wrong_encoding.find("yuv422"), std::string::npos) << wrong_encoding;
   const std::string truncated = error_for(64, 48, "mono8", 64 * 40);
@@ -696,6 +690,90 @@ TEST_F(Ros2Robot, AnIncompatibleQosIsAnErrorNamingTheTopicAndPolicy) {
   });
   EXPECT_NE(error.find("/camera/image_raw"), std::string::npos) << error;
   EXPECT_NE(error.find("policy: reliability"), std::string::npos) << error;
+}
+
+}  // namespace
+
+namespace {
+
+// Takes one sample of type Sample from `reader` into a copy made by `copy`, if one is waiting.
+template <class Sample, class Copy>
+bool take_one(dds_entity_t reader, Copy&& copy) {
+  void* samples[1] = {};
+  dds_sample_info_t info;
+  const int taken = dds_take(reader, samples, &info, 1, 1);
+  if (taken <= 0) return false;
+  if (info.valid_data) copy(*static_cast<const Sample*>(samples[0]));
+  dds_return_loan(reader, samples, taken);
+  return info.valid_data;
+}
+
+TEST_F(Ros2Robot, DebugTopicsCarryTheVoteAndTheMatchPictureOfRepeatSteps) {
+  RobotPeer peer(90);
+  const dds_entity_t votes =
+      peer.reader(std_msgs_msg_dds__Float32MultiArray__desc, "rt/robot1/bearnav/vote");
+  const dds_entity_t pictures =
+      peer.reader(sensor_msgs_msg_dds__Image__desc, "rt/robot1/bearnav/match_image");
+  EXPECT_EQ(make_robot({{"domain_id", 90}})->observer(), nullptr) << "debug output is off by default";
+  const auto robot = make_robot({{"domain_id", 90},
+                                 {"namespace", "/robot1"},
+                                 {"camera", {{"width", 64}, {"height", 48}, {"hfov_deg", 60}}},
+                                 {"debug", {{"enabled", true}}}});
+  bearnav::StepObserver* observer = robot->observer();
+  ASSERT_NE(observer, nullptr);
+  ASSERT_TRUE(wait_for([&] { return matched_writer(votes) && matched_writer(pictures); }));
+
+  bearnav::TelemetryRecord record;
+  record.shift_px = 12.5;
+  record.votes = 17;
+  record.conclusive = true;
+  record.bearing_rad = -0.0625;
+  record.correction = 0.125;
+  record.distance = 3.25;
+  record.map_index = 4;
+  bearnav::AlignResult aligned;
+  aligned.vote.conclusive = true;
+  aligned.vote.shift_px = 12.5;
+  aligned.vote.support = 17;
+  aligned.vote.scores = {0, 1, 5, 17, 4, 0};
+  aligned.vote.curve_origin_px = 0;
+  aligned.vote.curve_step_px = 4;
+  bearnav::StepSnapshot snapshot;
+  snapshot.record = &record;
+  snapshot.image = cv::Mat(48, 64, CV_8UC1, cv::Scalar(90));
+  snapshot.aligned = &aligned;
+
+  // A teach publishes nothing.
+  snapshot.teaching = true;
+  observer->on_step(snapshot);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_FALSE(take_one<std_msgs_msg_dds__Float32MultiArray_>(votes, [](const auto&) {}));
+
+  snapshot.teaching = false;
+  observer->on_step(snapshot);
+  std::vector<float> vote;
+  ASSERT_TRUE(wait_for([&] {
+    return take_one<std_msgs_msg_dds__Float32MultiArray_>(votes, [&](const auto& message) {
+      vote.assign(message.data._buffer, message.data._buffer + message.data._length);
+    });
+  }));
+  EXPECT_EQ(vote, (std::vector<float>{12.5f, 17.f, 1.f, -0.0625f, 0.125f, 3.25f, 4.f}));
+  uint32_t width = 0, height = 0, step = 0, bytes = 0;
+  std::string encoding;
+  ASSERT_TRUE(wait_for([&] {
+    return take_one<sensor_msgs_msg_dds__Image_>(pictures, [&](const auto& image) {
+      width = image.width;
+      height = image.height;
+      step = image.step;
+      bytes = image.data._length;
+      encoding = image.encoding;
+    });
+  }));
+  EXPECT_EQ(encoding, "bgr8");
+  EXPECT_EQ(width, 320u) << "a 64 pixel view is padded to room for the vote's chart";
+  EXPECT_GT(height, 2u * 48) << "the map above the view, the vote's curve below";
+  EXPECT_EQ(step, width * 3);
+  EXPECT_EQ(bytes, step * height);
 }
 
 }  // namespace

@@ -14,7 +14,7 @@ const bearnav::PluginDescriptor descriptor{
     "0.1.0",
     "a live ROS 1 robot through roscpp (ROS_MASTER_URI): camera, odometry and teleop in, cmd_vel "
     "out",
-    bearnav::ros1::kDefaultParams,
+    bearnav::ros1::default_params(),
     &create,
 };
 

@@ -11,12 +11,19 @@ struct QosDeleter {
 
 std::unique_ptr<dds_qos_t, QosDeleter> make_qos(RosQos profile) {
   std::unique_ptr<dds_qos_t, QosDeleter> qos(dds_create_qos());
-  if (profile == RosQos::Default) {
-    dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
-    dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 10);
-  } else {
-    dds_qset_reliability(qos.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
-    dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 5);
+  switch (profile) {
+    case RosQos::Default:
+      dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+      dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 10);
+      break;
+    case RosQos::SensorData:
+      dds_qset_reliability(qos.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+      dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 5);
+      break;
+    case RosQos::Debug:
+      dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, 0);
+      dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 1);
+      break;
   }
   dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
   const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;

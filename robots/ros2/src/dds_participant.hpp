@@ -13,6 +13,7 @@ namespace bearnav::ros2 {
 enum class RosQos {
   Default,     // RELIABLE, KEEP_LAST(10), VOLATILE: rclcpp's default for publishers/subscriptions
   SensorData,  // BEST_EFFORT, KEEP_LAST(5), VOLATILE: rclcpp::SensorDataQoS
+  Debug,       // RELIABLE (matches every reader), KEEP_LAST(1), VOLATILE, never blocks a write
 };
 
 // One DDS participant and the topics, readers and writers created through it, all deleted with

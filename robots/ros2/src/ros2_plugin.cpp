@@ -14,7 +14,7 @@ const bearnav::PluginDescriptor descriptor{
     "0.1.0",
     "a live ROS 2 robot over Cyclone DDS (no ROS install needed): camera image and odometry in, "
     "cmd_vel out, the operator's teleop twist while teaching",
-    bearnav::ros2::kDefaultParams,
+    bearnav::ros2::default_params(),
     &create,
 };
 
