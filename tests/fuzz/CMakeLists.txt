@@ -28,11 +28,4 @@ bearnav_add_fuzzer(NAME fuzz_pairs_csv SOURCES fuzz_pairs_csv.cpp
   ${PROJECT_SOURCE_DIR}/benchmarks/harness/dataset.cpp LIBRARIES bearnav_tools)
 target_include_directories(fuzz_pairs_csv PRIVATE ${PROJECT_SOURCE_DIR}/benchmarks/harness)
 
-find_package(CycloneDDS QUIET)
-if(TARGET bearnav_plugin_ros2 AND CycloneDDS_FOUND)
-  enable_language(C)  # the generated message types are C
-  bearnav_add_fuzzer(NAME fuzz_ros2_image SOURCES fuzz_ros2_image.cpp
-    ${PROJECT_SOURCE_DIR}/robots/ros2/src/image_decoding.cpp
-    LIBRARIES bearnav_ros2_msgs CycloneDDS::ddsc)
-  target_include_directories(fuzz_ros2_image PRIVATE ${PROJECT_SOURCE_DIR}/robots/ros2/src)
-endif()
+bearnav_add_fuzzer(NAME fuzz_ros_image SOURCES fuzz_ros_image.cpp)

@@ -72,8 +72,6 @@ class Node {
     qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
     qos.history().depth = reliable ? 10 : 5;
     qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;  // Fast DDS's default is TRANSIENT_LOCAL
-    // Samples over one UDP datagram (a 320x240 frame) are fragmented by the writer's own thread.
-    qos.publish_mode().kind = fdds::ASYNCHRONOUS_PUBLISH_MODE;
     return publisher_->create_datawriter(topic_of<Message>(topic), qos);
   }
   template <class Message>
