@@ -32,6 +32,13 @@ if(NOT fastrtps_FOUND OR NOT fastcdr_FOUND)
   bearnav_add_test(NAME ros2_fastdds_test SOURCES ros2_without_fastdds_test.cpp)
   return()
 endif()
+# Wire compatibility does not change under sanitizers, and the sanitized build runs the backend in
+# the tests above: the interop test (a minute of CI with its build) runs in the plain build only.
+string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type)
+if("${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${build_type}}" MATCHES "-fsanitize=")
+  message(STATUS "ros2 tests: the Fast DDS interop test runs in the build without sanitizers")
+  return()
+endif()
 add_executable(bearnav_ros2_fastdds_robot fastdds_robot.cpp)
 target_link_libraries(bearnav_ros2_fastdds_robot PRIVATE bearnav_test_support fastrtps fastcdr)
 bearnav_add_test(NAME ros2_fastdds_test SOURCES fastdds_interop_test.cpp PLUGINS ros2 orb histogram)
