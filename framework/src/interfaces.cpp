@@ -3,6 +3,7 @@
 #include "bearnav/error.hpp"
 #include "bearnav/features.hpp"
 #include "bearnav/observer.hpp"
+#include "bearnav/recorded_params.hpp"
 #include "bearnav/robot.hpp"
 #include "bearnav/voting.hpp"
 
@@ -22,6 +23,7 @@ FeatureFrontend::~FeatureFrontend() = default;
 VotingStrategy::~VotingStrategy() = default;
 RobotBackend::~RobotBackend() = default;
 StepObserver::~StepObserver() = default;
+RecordsParams::~RecordsParams() = default;
 
 void FeatureFrontend::detect(const cv::Mat&, std::vector<cv::KeyPoint>&) {
   throw Error("this feature plugin cannot detect keypoints; pair it with a detector");

@@ -1,8 +1,8 @@
 # The harness is built only with BEARNAV_BUILD_BENCHMARKS; its tests run the executable.
 if(TARGET bearnav_bench)
-  bearnav_add_test(NAME test_bench SOURCES test_bench.cpp PLUGINS orb histogram)
+  bearnav_add_test(NAME test_bench SOURCES test_bench.cpp PLUGINS orb histogram star brief)
   if(TARGET test_bench)
-    add_dependencies(test_bench bearnav_bench)
+    add_dependencies(test_bench bearnav_bench bearnav_train_descriptor)
   endif()
   # A single-node Slurm cluster on loopback runs a sharded bench; skipped (77) without Slurm.
   add_test(NAME slurm_bench

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "bearnav/brief_pattern.hpp"
+#include "bearnav/recorded_params.hpp"
 #include "bearnav/synthetic.hpp"
 #include "test_support.hpp"
 
@@ -408,6 +410,108 @@ TEST_F(BenchHarness, OnePixelHighImageIsRefusedAndLeavesNoOutputFolder) {
   expect_one_line_error("--dataset " + data() + " --config " + config() + " --out " + out.string(),
                         {"pairs.csv: line 4: column map", "m2.png: 480x1 pixels"});
   EXPECT_FALSE(fs::exists(out));
+}
+
+// bearnav train-descriptor (GRIEF) on the tiny set: STAR keypoints, BRIEF pairs evolved.
+class TrainDescriptor : public BenchHarness {
+ protected:
+  // Trains for 2 generations into FOLDER/trained.json; returns the written pattern file's text.
+  std::string train(const std::string& folder, const std::string& seed) {
+    const fs::path out = dir.path() / folder / "trained.json";
+    const std::string command = (bearnav::test::bin_dir() / "bearnav-train-descriptor").string() +
+                                " --dataset " + data() + " --generations 2 --seed " + seed +
+                                " --out " + out.string();
+    EXPECT_EQ(bearnav::test::run_command(command, &output), 0) << output;
+    EXPECT_FALSE(cv::imread((dir.path() / folder / "trained.png").string()).empty())
+        << "no fitness plot";
+    return read_text(out);
+  }
+  // A bench config of one pipeline: STAR + BRIEF with `pattern`.
+  void write_pattern_bench(const std::string& pattern) {
+    write_text(dir.path() / "bench.json",
+               R"({"pipelines": [{"label": "star+brief", "config": {"feature": {"detector": "star",
+               "descriptor": {"name": "brief", "params": {"pattern": ")" + pattern + R"("}}}}}]})");
+  }
+  int best_correct_pairs() const {
+    const size_t best = output.find("best: generation");
+    const size_t of = output.find(", ", best);
+    EXPECT_NE(best, std::string::npos) << output;
+    return std::stoi(output.substr(of + 2, output.find(" of ", of) - of - 2));
+  }
+};
+
+TEST_F(TrainDescriptor, IsDeterministicForASeed) {
+  const std::string first = train("first", "7");
+  const std::string first_output = output;
+  const std::string second = train("second", "7");
+  EXPECT_EQ(first, second);
+  // the plot shows every generation's score, so it is the same only if every generation was
+  EXPECT_EQ(read_text(dir.path() / "first" / "trained.png"),
+            read_text(dir.path() / "second" / "trained.png"));
+  const auto pattern = bearnav::brief::parse_pattern(first, "first.json", 23);
+  EXPECT_EQ(pattern.name, "trained");
+  EXPECT_EQ(pattern.pairs.size(), 256u);
+  EXPECT_EQ(pattern.seed, 7u);
+  EXPECT_EQ(pattern.generations, 2);
+  EXPECT_EQ(pattern.trained_on, std::vector<std::string>{"tiny"});
+  // the same summary but for the folder names
+  EXPECT_EQ(first_output.substr(0, first_output.find("written to")),
+            output.substr(0, output.find("written to")));
+}
+
+TEST_F(TrainDescriptor, PatternFileRoundTripsThroughTheBriefPlugin) {
+  train("three", "3");
+  const int correct = best_correct_pairs();
+  const fs::path file = dir.path() / "three" / "trained.json";
+  // The bench, through the plugin, finds what the trainer scored.
+  write_pattern_bench(file.string());
+  const fs::path out = dir.path() / "out";
+  ASSERT_EQ(run("--dataset " + data() + " --config " + config() + " --out " + out.string()), 0)
+      << output;
+  const auto row = summary_row(out, "star+brief,tiny,recorded,");
+  ASSERT_GE(row.size(), 9u) << read_text(out / "summary.csv");
+  EXPECT_EQ(std::stoi(row[5]), 5 - correct);
+
+  // A map records the file by its name and content: the same at another path, not another pattern.
+  const auto recorded = [&](const fs::path& pattern) {
+    const std::shared_ptr<bearnav::Plugin> brief(bearnav::test::build_registry().create(
+        "brief", bearnav::PluginKind::Feature, {{"pattern", pattern.string()}}));
+    const auto* records = dynamic_cast<const bearnav::RecordsParams*>(brief.get());
+    EXPECT_NE(records, nullptr);
+    return records ? records->recorded_params({{"pattern", pattern.string()}})["pattern"]
+                   : nlohmann::json();
+  };
+  const auto pattern = bearnav::brief::read_pattern_file(file, 23);
+  const nlohmann::json expected = {{"name", "trained"},
+                                   {"content_hash", bearnav::brief::pattern_hash(pattern.pairs)}};
+  EXPECT_EQ(recorded(file), expected);
+  fs::create_directories(dir.path() / "elsewhere");
+  fs::copy_file(file, dir.path() / "elsewhere" / "trained.json");
+  EXPECT_EQ(recorded(dir.path() / "elsewhere" / "trained.json"), expected);
+  auto changed = pattern;
+  std::swap(changed.pairs[0].x, changed.pairs[0].y);  // the first bit inverted
+  write_text(dir.path() / "elsewhere" / "trained.json", bearnav::brief::pattern_json(changed));
+  EXPECT_NE(recorded(dir.path() / "elsewhere" / "trained.json")["content_hash"],
+            expected["content_hash"]);
+}
+
+TEST_F(TrainDescriptor, BadPatternFileIsOneLineNamingTheFileAndPair) {
+  const fs::path file = dir.path() / "bad.json";
+  std::string pairs;
+  for (int i = 0; i < 256; ++i) pairs += std::string(i ? ", " : "") + (i == 3 ? "[1, 2, 30, 4]" : "[1, 2, 3, 4]");
+  write_text(file, R"({"name": "bad", "bytes": 32, "trained_on": [], "seed": 1, "generations": 0,
+                      "pairs": [)" + pairs + "]}");
+  write_pattern_bench(file.string());
+  expect_one_line_error("--dataset " + data() + " --config " + config(),
+                        {"bench.json", "/feature/descriptor/params/pattern", file.string() + ": /pairs/3",
+                         "within +-23 px", "[1,2,30,4]"});
+  write_text(file, R"({"name": "bad", "bytes": 32})");
+  expect_one_line_error("--dataset " + data() + " --config " + config(),
+                        {"/feature/descriptor/params/pattern", "bad.json: /pairs: missing"});
+  write_pattern_bench("grief-nonexistent");
+  expect_one_line_error("--dataset " + data() + " --config " + config(),
+                        {"/feature/descriptor/params/pattern", "expected \"default\", a shipped pattern",
+                         "grief-nonexistent"});
 }
 
 }  // namespace

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <cstdlib>
 
-#include "brief_pattern.hpp"
+#include "bearnav/brief_pattern.hpp"
 
 namespace bearnav::brief {
 namespace {

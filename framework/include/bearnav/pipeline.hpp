@@ -41,6 +41,8 @@ class BEARNAV_API FeaturePipeline {
   std::string name() const;
   const std::string& detector_name() const { return detector_name_; }
   const std::string& descriptor_name() const { return descriptor_name_; }
+  const FeatureFrontend& detector() const { return *detector_; }
+  const FeatureFrontend& descriptor() const { return *descriptor_; }
 
  private:
   std::shared_ptr<FeatureFrontend> detector_;

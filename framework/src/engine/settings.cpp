@@ -1,5 +1,7 @@
 #include "bearnav/engine.hpp"
 
+#include "bearnav/recorded_params.hpp"
+
 namespace bearnav {
 namespace {
 
@@ -84,14 +86,18 @@ std::shared_ptr<RobotBackend> make_robot(const Config& config, const PluginRegis
 namespace {
 
 // {"name", "version", "params", "tunable"}: the plugin at `pointer` as it runs, every parameter
-// included, so that a later change of a plugin's defaults cannot hide a difference.
+// included, so that a later change of a plugin's defaults cannot hide a difference; a plugin that
+// records its parameters otherwise (RecordsParams) says what to record.
 nlohmann::json describe_plugin(const Config& config, const PluginRegistry& registry,
-                               const std::string& pointer) {
+                               const std::string& pointer, const FeatureFrontend& plugin) {
   const PluginSpec spec = config.plugin(pointer);
   const PluginInfo& info = registry.find(spec.name, PluginKind::Feature);
+  nlohmann::json params = merge_checked(info.default_params, spec.params, "");
+  if (const auto* records = dynamic_cast<const RecordsParams*>(&plugin))
+    params = records->recorded_params(std::move(params));
   return {{"name", spec.name},
           {"version", info.version},
-          {"params", merge_checked(info.default_params, spec.params, "")},
+          {"params", std::move(params)},
           {"tunable", info.tunable_params}};
 }
 
@@ -102,8 +108,9 @@ MapManifest describe_map(const Config& config, const PluginRegistry& registry,
                          const TeachSettings& settings) {
   MapManifest manifest;
   manifest.frontend = pipeline.name();
-  manifest.detector = describe_plugin(config, registry, "/feature/detector");
-  manifest.descriptor = describe_plugin(config, registry, "/feature/descriptor");
+  manifest.detector = describe_plugin(config, registry, "/feature/detector", pipeline.detector());
+  manifest.descriptor =
+      describe_plugin(config, registry, "/feature/descriptor", pipeline.descriptor());
   manifest.descriptor_info = pipeline.descriptor_info();
   manifest.camera = camera;
   manifest.map_spacing = settings.map_spacing;
