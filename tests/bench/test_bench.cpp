@@ -8,7 +8,8 @@
 #include <vector>
 
 #include "bearnav/brief_pattern.hpp"
-#include "bearnav/recorded_params.hpp"
+#include "bearnav/engine.hpp"
+#include "bearnav/pipeline.hpp"
 #include "bearnav/synthetic.hpp"
 #include "test_support.hpp"
 
@@ -474,12 +475,15 @@ TEST_F(TrainDescriptor, PatternFileRoundTripsThroughTheBriefPlugin) {
 
   // A map records the file by its name and content: the same at another path, not another pattern.
   const auto recorded = [&](const fs::path& pattern) {
-    const std::shared_ptr<bearnav::Plugin> brief(bearnav::test::build_registry().create(
-        "brief", bearnav::PluginKind::Feature, {{"pattern", pattern.string()}}));
-    const auto* records = dynamic_cast<const bearnav::RecordsParams*>(brief.get());
-    EXPECT_NE(records, nullptr);
-    return records ? records->recorded_params({{"pattern", pattern.string()}})["pattern"]
-                   : nlohmann::json();
+    const auto config = bearnav::Config::from_json(
+        {{"feature", {{"detector", "star"},
+                      {"descriptor", {{"name", "brief"}, {"params", {{"pattern", pattern.string()}}}}}}}},
+        "test");
+    const auto& registry = bearnav::test::build_registry();
+    const auto pipeline = bearnav::make_pipeline(config, registry);
+    const bearnav::MapManifest manifest =
+        bearnav::describe_map(config, registry, *pipeline, bearnav::CameraInfo{480, 240, 1.0}, {});
+    return manifest.descriptor["params"]["pattern"];
   };
   const auto pattern = bearnav::brief::read_pattern_file(file, 23);
   const nlohmann::json expected = {{"name", "trained"},
