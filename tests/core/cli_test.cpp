@@ -57,7 +57,8 @@ TEST_F(CliTest, EverySubcommandHasHelp) {
   for (const char* command : {"align", "demo", "teach", "repeat", "bench", "experiment"})
     EXPECT_NE(top.output.find(std::string("\n  ") + command + " "), std::string::npos) << top.output;
   for (const char* command : {"align", "plugins", "features", "teach", "repeat", "map", "demo",
-                              "bench", "experiment", "frontend-timing", "robot-timing", "view"}) {
+                              "bench", "train-descriptor", "experiment", "frontend-timing",
+                              "robot-timing", "view"}) {
     const Outcome outcome = bearnav(std::string(command) + " --help");
     EXPECT_EQ(outcome.status, 0) << command;
     EXPECT_EQ(outcome.output.rfind("usage: bearnav " + std::string(command), 0), 0u) << outcome.output;
