@@ -207,6 +207,7 @@ const bearnav::PluginDescriptor kBriefDescriptor{
       "smoothing_size": 9,
       // "default" (Gaussian, Calonder et al.), a shipped pattern's name (trained by
       // bearnav train-descriptor, e.g. "grief-michigan-planetarium") or a pattern file's path
+      // (relative to the working folder)
       "pattern": "default"
     })",
     &create_brief,
