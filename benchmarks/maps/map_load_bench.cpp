@@ -1,4 +1,6 @@
 // How long a map takes to open and how much memory holding it costs, by the route's length.
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <ctime>
@@ -10,6 +12,7 @@
 #include <iostream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #include "bearnav/cli_args.hpp"
 #include "bearnav/error.hpp"
@@ -52,41 +55,68 @@ double peak_rss_mb() {
   throw std::runtime_error("/proc/self/status has no VmHWM line");
 }
 
+// CPU time of this process (all threads): on a shared machine the wall time of an open includes
+// waiting for a core, which this does not.
+double cpu_seconds() {
+  timespec now{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &now);
+  return double(now.tv_sec) + double(now.tv_nsec) * 1e-9;
+}
+
 struct Measurement {
   double open_s = 0.0;
+  double open_cpu_s = 0.0;
   double peak_mb = 0.0;
-  double slowest_step_ms = 0.0;  // replay only
+  double worst_wait_ms = 0.0;  // replay only: the longest local_map() call
+  std::size_t misses = 0;      // replay only: lookups the prefetch thread had not read yet
+  std::size_t lookups = 0;
   std::size_t features = 0;
 };
 
-// What a repeat does to the map at each step: the step is 5 cm (0.5 m/s at 10 Hz), and the robot
-// asks for the local map nearest to where it is after asking for the ones ahead to be read.
-Measurement replay(const bearnav::Map& map, Measurement measurement) {
-  constexpr double kStep = 0.05;
-  for (double distance = 0.0; distance <= map.length(); distance += kStep) {
-    const auto start = Clock::now();
-    map.prefetch(distance + 1.0);
-    const auto local_map = map.local_map(map.nearest_local_map(distance));
+struct ReplayPace {
+  double step_m = 0.2;    // travelled per control step
+  double step_ms = 1.0;   // how long a step lasts
+};
+
+// What a repeat does to the map at each step (framework/src/engine/repeat.cpp): ask for the local
+// maps from the nearest one on to be read ahead, then take the nearest, and spend the rest of
+// the step on the image. The wait is that of local_map() alone, what a step would stall on.
+Measurement replay(const bearnav::Map& map, Measurement measurement, const ReplayPace& pace) {
+  const auto step = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double, std::milli>(pace.step_ms));
+  auto step_start = Clock::now();
+  for (double distance = 0.0; distance <= map.length(); distance += pace.step_m) {
+    const std::size_t index = map.nearest_local_map(distance);
     (void)map.profile_at(distance);
+    map.prefetch(distance);
+    if (!map.in_memory(index)) ++measurement.misses;
+    const auto asked = Clock::now();
+    const auto local_map = map.local_map(index);
+    measurement.worst_wait_ms = std::max(measurement.worst_wait_ms, seconds_since(asked) * 1e3);
     measurement.features += local_map->features.keypoints.size();
-    measurement.slowest_step_ms = std::max(measurement.slowest_step_ms, seconds_since(start) * 1e3);
+    ++measurement.lookups;
+    step_start += step;
+    std::this_thread::sleep_until(step_start);
   }
   return measurement;
 }
 
 // One measurement in this (fresh) process: `how` is load, open or replay.
-Measurement measure(const fs::path& dir, const std::string& how) {
+Measurement measure(const fs::path& dir, const std::string& how, const ReplayPace& pace) {
   Measurement measurement;
+  const double cpu_start = cpu_seconds();
   const auto start = Clock::now();
   if (how == "load") {
     const bearnav::Map map = bearnav::Map::load(dir);
     measurement.open_s = seconds_since(start);
+    measurement.open_cpu_s = cpu_seconds() - cpu_start;
     for (const auto& local_map : map.local_maps())
       measurement.features += local_map.features.keypoints.size();
   } else if (how == "open" || how == "replay") {
     const bearnav::Map map = bearnav::Map::open(dir);
     measurement.open_s = seconds_since(start);
-    if (how == "replay") measurement = replay(map, measurement);
+    measurement.open_cpu_s = cpu_seconds() - cpu_start;
+    if (how == "replay") measurement = replay(map, measurement, pace);
   } else {
     throw bearnav::Error("--measure: expected load, open or replay, got '" + how + "'");
   }
@@ -96,14 +126,17 @@ Measurement measure(const fs::path& dir, const std::string& how) {
 
 // Each measurement in a fresh process, as `bearnav repeat` opens its map: in this process the
 // heap and the peak resident set already hold what earlier measurements touched.
-Measurement measure_in_fresh_process(const fs::path& dir, const std::string& how) {
+Measurement measure_in_fresh_process(const fs::path& dir, const std::string& how,
+                                     const ReplayPace& pace) {
   const std::string command = "'" + fs::read_symlink("/proc/self/exe").string() +
-                              "' --measure " + how + " --map '" + dir.string() + "'";
+                              "' --measure " + how + " --map '" + dir.string() + "' --step-m " +
+                              std::to_string(pace.step_m) + " --step-ms " +
+                              std::to_string(pace.step_ms);
   FILE* child = ::popen(command.c_str(), "r");
   Measurement m;
   if (!child ||
-      std::fscanf(child, "%lf %lf %lf %zu", &m.open_s, &m.peak_mb, &m.slowest_step_ms,
-                  &m.features) != 4 ||
+      std::fscanf(child, "%lf %lf %lf %lf %zu %zu %zu", &m.open_s, &m.open_cpu_s, &m.peak_mb,
+                  &m.worst_wait_ms, &m.misses, &m.lookups, &m.features) != 7 ||
       ::pclose(child) != 0)
     throw std::runtime_error("the measurement in a fresh process failed: " + command);
   return m;
@@ -147,12 +180,23 @@ int run(int argc, char** argv) {
               "temporary folder)")
       .option("full-load-up-to", "KM", "time full loads only of maps up to this long", "1")
       .option("measure", "HOW", "load, open or replay the map in --map once and print open s, "
-              "peak MB, slowest step ms and features (what the fresh processes run)")
-      .option("map", "DIR", "the map --measure reads");
+              "open CPU s, peak MB, worst local_map() wait ms, misses, lookups and features (what the fresh processes run)")
+      .option("map", "DIR", "the map --measure reads")
+      .flag("keep", "leave the maps in DIR (to run `bearnav map info` or --measure on them)")
+      .option("step-m", "M", "replay: metres travelled per step (2 m/s at 10 Hz: a local map "
+              "per step)", "0.2")
+      .option("step-ms", "MS", "replay: how long a step lasts (a repeat's is 100 ms; shorter "
+              "makes the replay quicker and the prefetching harder)", "1");
   if (!args.parse(argc, argv)) return 0;
+  ReplayPace pace;
+  pace.step_m = args.get_number("step-m");
+  pace.step_ms = args.get_number("step-ms");
+  if (!(pace.step_m > 0.0) || !(pace.step_ms >= 0.0))
+    throw bearnav::Error("--step-m must be positive and --step-ms not negative");
   if (const auto how = args.get_optional("measure")) {
-    const Measurement m = measure(args.get("map"), *how);
-    std::printf("%.6f %.3f %.3f %zu\n", m.open_s, m.peak_mb, m.slowest_step_ms, m.features);
+    const Measurement m = measure(args.get("map"), *how, pace);
+    std::printf("%.6f %.6f %.3f %.6f %zu %zu %zu\n", m.open_s, m.open_cpu_s, m.peak_mb,
+                m.worst_wait_ms, m.misses, m.lookups, m.features);
     return 0;
   }
   const int features = count_option(args, "features");
@@ -173,23 +217,25 @@ int run(int argc, char** argv) {
     for (const auto& entry : fs::directory_iterator(dir)) bytes += entry.file_size();
     std::cout << km << " km: " << maps << " local maps, " << bytes / 1e6
               << " MB on disk, written in " << write_s << " s\n";
-    const Measurement open = measure_in_fresh_process(dir, "open");
-    std::cout << "  open (repeat):        " << open.open_s * 1e3 << " ms, peak RSS "
-              << open.peak_mb << " MB\n";
+    const Measurement open = measure_in_fresh_process(dir, "open", pace);
+    std::cout << "  open (repeat):        " << open.open_s * 1e3 << " ms (CPU "
+              << open.open_cpu_s * 1e3 << " ms), peak RSS " << open.peak_mb << " MB\n";
     if (km <= full_load_km) {
-      const Measurement load = measure_in_fresh_process(dir, "load");
-      std::cout << "  load (all checked):   " << load.open_s * 1e3 << " ms, peak RSS "
-                << load.peak_mb << " MB\n";
+      const Measurement load = measure_in_fresh_process(dir, "load", pace);
+      std::cout << "  load (all checked):   " << load.open_s * 1e3 << " ms (CPU "
+                << load.open_cpu_s * 1e3 << " ms), peak RSS " << load.peak_mb << " MB\n";
     }
     if (km == 10.0) {
-      const Measurement replayed = measure_in_fresh_process(dir, "replay");
-      std::cout << "  replay of a repeat:   peak RSS " << replayed.peak_mb
-                << " MB, slowest step's map lookup " << replayed.slowest_step_ms << " ms ("
+      const Measurement replayed = measure_in_fresh_process(dir, "replay", pace);
+      std::cout << "  replay of a repeat:   " << replayed.lookups << " steps of " << pace.step_m
+                << " m, " << pace.step_ms << " ms each: worst local_map() wait "
+                << replayed.worst_wait_ms << " ms, " << replayed.misses
+                << " lookups not prefetched, peak RSS " << replayed.peak_mb << " MB ("
                 << replayed.features << " features handed out)\n";
     }
-    fs::remove_all(dir);
+    if (!args.flag_set("keep")) fs::remove_all(dir);
   }
-  fs::remove_all(root);
+  if (!args.flag_set("keep")) fs::remove_all(root);
   return 0;
 }
 

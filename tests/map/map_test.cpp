@@ -276,14 +276,19 @@ TEST(LazyMap, PrefetchReadsAheadOnItsOwnThread) {
   test::TempDir temp;
   write_map(temp.path() / "map", CV_8U, 32, 20);
   const Map opened = Map::open(temp.path() / "map", {2, 5});
-  for (std::size_t i = 0; i < 20; ++i) EXPECT_FALSE(opened.in_memory(i));
-  opened.prefetch(0.81);  // local map 4 is nearest
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (!opened.in_memory(9) && std::chrono::steady_clock::now() < until)
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  for (std::size_t i = 4; i <= 9; ++i) EXPECT_TRUE(opened.in_memory(i)) << i;
-  EXPECT_FALSE(opened.in_memory(3));
-  EXPECT_FALSE(opened.in_memory(10));
+  const auto wait_for = [&](std::size_t index) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (!opened.in_memory(index) && std::chrono::steady_clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  };
+  wait_for(5);  // the start of the path is read at once, as far as `ahead`
+  for (std::size_t i = 0; i <= 5; ++i) EXPECT_TRUE(opened.in_memory(i)) << i;
+  EXPECT_FALSE(opened.in_memory(6));
+  opened.prefetch(1.21);  // local map 6 is nearest
+  wait_for(11);
+  for (std::size_t i = 4; i <= 11; ++i) EXPECT_TRUE(opened.in_memory(i)) << i;
+  EXPECT_FALSE(opened.in_memory(3)) << "more than `behind` before the robot";
+  EXPECT_FALSE(opened.in_memory(12)) << "more than `ahead` after it";
 }
 
 TEST(MapFormat, WrongVersionInManifestIsRejectedNamingTheField) {

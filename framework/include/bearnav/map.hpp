@@ -15,8 +15,9 @@
 namespace bearnav {
 
 // A taught map is one folder: manifest.json plus profile.bin and local_maps.bin (maps/FORMAT.md).
-// Version 2 records each frontend plugin's version and full parameters; version 1 maps still load.
-inline constexpr int kMapFormatVersion = 2;
+// Version 2 records each frontend plugin's version and full parameters; version 3 adds an index
+// of the local map records (local_maps.idx); maps of versions 1 and 2 still load.
+inline constexpr int kMapFormatVersion = 3;
 inline constexpr int kOldestMapFormatVersion = 1;
 
 // Profile values beyond these are refused when a map loads: no robot this framework drives is
@@ -103,7 +104,7 @@ class BEARNAV_API Map {
   // What a repeat uses: reads the manifest, the profile and each local map record's frame and
   // distance, and nothing else, so that opening and holding a map of any length costs little.
   // Local maps are read when asked for and kept in a small cache around the last one asked for;
-  // prefetch() reads ahead on a background thread. A record found corrupt when it is read is an
+  // a background thread reads the first ones at once and, after prefetch(), those ahead. A record found corrupt when it is read is an
   // Error naming the file, the record and the field (Map::load would have refused the map).
   struct LazyOptions {
     std::size_t behind = 8;  // local maps kept before the last one asked for
@@ -121,7 +122,8 @@ class BEARNAV_API Map {
   // Throws Error when an opened map's record turns out corrupt.
   std::shared_ptr<const LocalMap> local_map(std::size_t index) const;
   // Asks the background thread of an opened map to read the local maps from the one nearest
-  // `distance` on; returns at once (does nothing on a loaded map).
+  // `distance` on and to drop those more than `behind` before it; returns at once (does nothing
+  // on a loaded map).
   void prefetch(double distance) const;
   // Whether local_map(index) would return without reading the disk.
   bool in_memory(std::size_t index) const;

@@ -76,6 +76,7 @@ struct RecordSpan {
   std::size_t offset = 0;  // of the payload
   std::uint32_t size = 0;
   std::uint32_t crc = 0;
+  double distance = 0.0;  // of a local map whose map was opened lazily
 };
 
 void check_file_header(const unsigned char* header, std::size_t committed_bytes,
@@ -285,6 +286,116 @@ std::vector<ProfileEntry> read_profile(const std::filesystem::path& directory,
   return profile;
 }
 
+// The record spans and distances of local_maps.bin as its index gives them (format 3). The index
+// records must follow one another from the file header to the committed end of local_maps.bin,
+// as a scan of its frames would find them, so an index that cannot describe the committed file
+// is refused here. A 10 km route has 50,000 entries: the file is read in chunks into one small
+// buffer and nothing is allocated per entry unless one is bad.
+std::vector<RecordSpan> read_index(const std::filesystem::path& directory,
+                                   const detail::ManifestContents& contents,
+                                   std::vector<double>& distances) {
+  const std::filesystem::path file = directory / detail::kIndexFile;
+  const std::string name = file.string();
+  const detail::CommittedFile& committed = *contents.index;
+  const detail::CommittedFile& local_maps = contents.local_maps;
+  constexpr std::size_t kRecordBytes = detail::kRecordHeaderBytes + detail::kIndexEntryBytes;
+  const int fd = open_committed(file, committed, detail::kIndexFile);
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  unsigned char header[detail::kFileHeaderBytes] = {};
+  if (::pread(fd, header, sizeof header, 0) != ssize_t(sizeof header))
+    throw Error(name + ": cannot read its header");
+  check_file_header(header, committed.bytes, file, detail::kIndexMagic);
+  if (committed.records != local_maps.records)
+    throw Error(name + ": manifest.json /files/" + detail::kIndexFile + "/records commits " +
+                std::to_string(committed.records) + " entries, /files/" + detail::kLocalMapsFile +
+                "/records " + std::to_string(local_maps.records) + " local maps; expected one " +
+                "entry per local map");
+  if (committed.bytes != detail::kFileHeaderBytes + kRecordBytes * committed.records)
+    throw Error(name + ": manifest.json /files/" + detail::kIndexFile + " commits " +
+                std::to_string(committed.records) + " entries in " +
+                std::to_string(committed.bytes) + " bytes; each entry takes " +
+                std::to_string(kRecordBytes));
+
+  std::vector<RecordSpan> spans(committed.records);
+  distances.resize(committed.records);
+  std::vector<unsigned char> chunk(kRecordBytes * 2048);
+  std::uint64_t offset = detail::kFileHeaderBytes;  // where the next local map record starts
+  for (std::size_t first = 0; first < spans.size();) {
+    const std::size_t count = std::min(spans.size() - first, chunk.size() / kRecordBytes);
+    const std::size_t at = detail::kFileHeaderBytes + first * kRecordBytes;
+    std::size_t done = 0;
+    while (done < count * kRecordBytes) {
+      const ssize_t got = ::pread(fd, chunk.data() + done, count * kRecordBytes - done,
+                                  off_t(at + done));
+      if (got < 0 && errno == EINTR) continue;
+      if (got <= 0) throw Error(name + ": cannot read byte " + std::to_string(at + done));
+      done += std::size_t(got);
+    }
+    for (std::size_t k = 0; k < count; ++k) {
+      const std::size_t i = first + k;
+      const unsigned char* record = chunk.data() + k * kRecordBytes;
+      const auto fail = [&](const std::string& problem) {
+        throw Error(name + ": record " + std::to_string(i) + " (byte " +
+                    std::to_string(at + k * kRecordBytes) + "): field " + problem);
+      };
+      std::uint32_t size = 0, crc = 0;
+      std::memcpy(&size, record, 4);
+      std::memcpy(&crc, record + 4, 4);
+      if (size != detail::kIndexEntryBytes)
+        fail("payload_size: " + std::to_string(size) + ", expected " +
+             std::to_string(detail::kIndexEntryBytes));
+      const unsigned char* payload = record + detail::kRecordHeaderBytes;
+      const std::uint32_t actual = detail::crc32c(payload, detail::kIndexEntryBytes);
+      if (actual != crc)
+        fail("crc32c: stored " + hex32(crc) + ", computed " + hex32(actual) +
+             "; the record is corrupt");
+      const detail::IndexEntry entry = detail::decode_index_entry(payload);
+      if (entry.offset != offset)
+        fail("offset: " + std::to_string(entry.offset) + ", but the previous local map ends at " +
+             "byte " + std::to_string(offset) + "; the index is corrupt");
+      if (local_maps.bytes - offset < detail::kRecordHeaderBytes + std::uint64_t(entry.size))
+        fail("payload_size: " + std::to_string(entry.size) + " bytes at byte " +
+             std::to_string(offset) + " run past the committed end of " + detail::kLocalMapsFile +
+             " (" + std::to_string(local_maps.bytes) + " bytes)");
+      spans[i] = {std::size_t(offset) + detail::kRecordHeaderBytes, entry.size, entry.crc,
+                  entry.distance};
+      distances[i] = entry.distance;
+      offset = spans[i].offset + spans[i].size;
+    }
+    first += count;
+  }
+  if (offset != local_maps.bytes)
+    throw Error(name + ": its entries end at byte " + std::to_string(offset) + " of " +
+                detail::kLocalMapsFile + ", but manifest.json /files/" + detail::kLocalMapsFile +
+                "/bytes commits " + std::to_string(local_maps.bytes) + "; the index is corrupt");
+  return spans;
+}
+
+// What Map::load checks of a format-3 map beyond the scan: that the index says what the scan of
+// the records found, so that a repeat, which trusts the index, sees the same map.
+void check_index(const std::filesystem::path& directory, const detail::ManifestContents& contents,
+                 const std::vector<RecordSpan>& scanned, const std::vector<double>& distances) {
+  std::vector<double> indexed_distances;
+  const std::vector<RecordSpan> indexed = read_index(directory, contents, indexed_distances);
+  for (std::size_t i = 0; i < indexed.size(); ++i) {
+    const auto disagree = [&](const char* field, const std::string& index_has,
+                              const std::string& file_has) {
+      throw Error((directory / detail::kIndexFile).string() + ": record " + std::to_string(i) +
+                  ": field " + field + ": the index gives " + index_has + ", " +
+                  detail::kLocalMapsFile + " has " + file_has + "; the index is corrupt");
+    };
+    if (indexed[i].size != scanned[i].size)
+      disagree("payload_size", std::to_string(indexed[i].size), std::to_string(scanned[i].size));
+    if (indexed[i].crc != scanned[i].crc)
+      disagree("crc32c", hex32(indexed[i].crc), hex32(scanned[i].crc));
+    if (std::memcmp(&indexed_distances[i], &distances[i], sizeof(double)) != 0)
+      disagree("distance", std::to_string(indexed_distances[i]), std::to_string(distances[i]));
+  }
+}
+
 // A local map that owns its descriptors and thumbnail, for the lazy path.
 LocalMap own_local_map(detail::DecodedLocalMap& decoded) {
   LocalMap local_map = std::move(decoded.local_map);
@@ -323,6 +434,11 @@ Map Map::load(const std::filesystem::path& directory) {
   map.local_maps_ = assemble_local_maps(decoded, descriptor, local_maps_file);
   map.distances_ = distances_of(map.local_maps_);
   check_increasing(map.distances_, local_maps_file, "local map");
+  if (contents.index)
+    check_index(directory, contents,
+                frame_records(local_map_bytes, local_maps_file, contents.local_maps,
+                              detail::kLocalMapsFile, detail::kLocalMapsMagic),
+                map.distances_);
   return map;
 }
 
@@ -337,6 +453,7 @@ struct Map::Lazy {
   std::mutex mutex;
   std::condition_variable wake;
   std::map<std::size_t, std::shared_ptr<const LocalMap>> cache;
+  std::size_t centre = 0;  // the local map the robot was last at
   std::optional<std::size_t> wanted;  // the first local map the thread is to read from
   bool stopping = false;
   std::thread thread;
@@ -353,32 +470,52 @@ struct Map::Lazy {
     if (fd >= 0) ::close(fd);
   }
 
+  // Reads the record with its header, which must say what the index (or the scan) said: a map
+  // opened from its index has not looked at the record before.
   std::shared_ptr<const LocalMap> read(std::size_t index) const {
     const RecordSpan& span = spans[index];
-    std::vector<unsigned char> payload(span.size);
+    const std::size_t start = span.offset - detail::kRecordHeaderBytes;
+    std::vector<unsigned char> record(detail::kRecordHeaderBytes + span.size);
     std::size_t done = 0;
-    while (done < payload.size()) {
-      const ssize_t got = ::pread(fd, payload.data() + done, payload.size() - done,
-                                  off_t(span.offset + done));
+    while (done < record.size()) {
+      const ssize_t got =
+          ::pread(fd, record.data() + done, record.size() - done, off_t(start + done));
       if (got < 0 && errno == EINTR) continue;
       if (got <= 0)
         throw Error(file.string() + ": record " + std::to_string(index) + ": cannot read: " +
                     (got < 0 ? std::strerror(errno) : "the file has become shorter"));
       done += std::size_t(got);
     }
-    detail::DecodedLocalMap decoded =
-        decode_checked(payload.data(), span, index, file, [&](detail::ByteReader& reader) {
-          return detail::decode_local_map(reader, descriptor);
-        });
+    const std::string where =
+        file.string() + ": record " + std::to_string(index) + " (byte " + std::to_string(start) + ")";
+    std::uint32_t size = 0, crc = 0;
+    std::memcpy(&size, record.data(), 4);
+    std::memcpy(&crc, record.data() + 4, 4);
+    if (size != span.size || crc != span.crc)
+      throw Error(where + ": field header: payload size " + std::to_string(size) + " and crc32c " +
+                  hex32(crc) + ", but " + detail::kIndexFile + " gives " +
+                  std::to_string(span.size) + " and " + hex32(span.crc) +
+                  "; the record or the index is corrupt");
+    detail::DecodedLocalMap decoded = decode_checked(
+        record.data() + detail::kRecordHeaderBytes, span, index, file,
+        [&](detail::ByteReader& reader) { return detail::decode_local_map(reader, descriptor); });
+    if (std::memcmp(&decoded.local_map.distance, &span.distance, sizeof(double)) != 0)
+      throw Error(where + ": field distance: " + std::to_string(decoded.local_map.distance) +
+                  " m, but " + detail::kIndexFile + " gives " + std::to_string(span.distance) +
+                  " m; the index is corrupt");
     return std::make_shared<const LocalMap>(own_local_map(decoded));
   }
 
-  // Drops what lies outside the window around `centre`; the caller holds the mutex.
-  void keep_around(std::size_t centre) {
-    const std::size_t first = centre > options.behind ? centre - options.behind : 0;
-    const std::size_t last = centre + options.ahead;
+  // Whether `index` lies in the window around the robot; the caller holds the mutex.
+  bool in_window(std::size_t index) const {
+    return index + options.behind >= centre && index <= centre + options.ahead;
+  }
+
+  // Moves the window to `index` and drops what lies outside it; the caller holds the mutex.
+  void keep_around(std::size_t index) {
+    centre = index;
     for (auto it = cache.begin(); it != cache.end();)
-      it = it->first < first || it->first > last ? cache.erase(it) : std::next(it);
+      it = in_window(it->first) ? std::next(it) : cache.erase(it);
   }
 
   std::shared_ptr<const LocalMap> get(std::size_t index) {
@@ -403,7 +540,7 @@ struct Map::Lazy {
       wanted.reset();
       const std::size_t to = std::min(spans.size(), from + options.ahead + 1);
       for (std::size_t index = from; index < to && !stopping && !wanted; ++index) {
-        if (cache.count(index)) continue;
+        if (cache.count(index) || !in_window(index)) continue;
         lock.unlock();
         std::shared_ptr<const LocalMap> local_map;
         try {
@@ -411,11 +548,56 @@ struct Map::Lazy {
         } catch (const Error&) {
         }
         lock.lock();
-        if (local_map) cache.emplace(index, std::move(local_map));
+        // The robot may have moved on while it was read.
+        if (local_map && in_window(index)) cache.emplace(index, std::move(local_map));
       }
     }
   }
 };
+
+namespace {
+
+// Reads exactly `size` bytes at `offset` of a data file open for reading.
+void read_exactly(int fd, const std::filesystem::path& file, void* out, std::size_t size,
+                  std::size_t offset) {
+  if (::pread(fd, out, size, off_t(offset)) != ssize_t(size))
+    throw Error(file.string() + ": cannot read " + std::to_string(size) + " bytes at byte " +
+                std::to_string(offset));
+}
+
+void check_file_header(int fd, const std::filesystem::path& file, std::size_t committed_bytes) {
+  unsigned char header[detail::kFileHeaderBytes] = {};
+  if (committed_bytes >= detail::kFileHeaderBytes)
+    read_exactly(fd, file, header, sizeof header, 0);
+  check_file_header(header, committed_bytes, file, detail::kLocalMapsMagic);
+}
+
+// Versions 1 and 2 have no index: each record's header and the distance that starts its payload
+// are read from local_maps.bin, one read per record.
+std::vector<RecordSpan> scan_frames(int fd, const std::filesystem::path& file,
+                                    const detail::CommittedFile& committed,
+                                    std::vector<double>& distances) {
+  const std::size_t total = static_cast<std::size_t>(committed.bytes);
+  distances.resize(committed.records);
+  std::vector<RecordSpan> spans = frame_records(
+      total, file, committed, detail::kLocalMapsFile,
+      [&](std::size_t index, std::size_t offset, unsigned char* header) {
+        unsigned char start[detail::kRecordHeaderBytes + sizeof(double)] = {};
+        const std::size_t size = std::min(sizeof start, total - offset);
+        read_exactly(fd, file, start, size, offset);
+        std::memcpy(header, start, detail::kRecordHeaderBytes);
+        std::uint32_t payload = 0;
+        std::memcpy(&payload, start, 4);
+        if (payload < sizeof(double) || size < sizeof start)
+          throw Error(file.string() + ": record " + std::to_string(index) + " (byte " +
+                      std::to_string(offset) + "): field distance: the record ends before it");
+        std::memcpy(&distances[index], start + detail::kRecordHeaderBytes, sizeof(double));
+      });
+  for (std::size_t i = 0; i < spans.size(); ++i) spans[i].distance = distances[i];
+  return spans;
+}
+
+}  // namespace
 
 Map Map::open(const std::filesystem::path& directory, LazyOptions options) {
   const detail::ManifestContents contents = detail::read_manifest(directory);
@@ -429,32 +611,16 @@ Map Map::open(const std::filesystem::path& directory, LazyOptions options) {
   lazy->descriptor = map.manifest_.descriptor_info;
   lazy->options = options;
   lazy->fd = open_committed(lazy->file, contents.local_maps, detail::kLocalMapsFile);
-  const std::size_t total = static_cast<std::size_t>(contents.local_maps.bytes);
-  auto read_exactly = [&](void* out, std::size_t size, std::size_t offset) {
-    if (::pread(lazy->fd, out, size, off_t(offset)) != ssize_t(size))
-      throw Error(lazy->file.string() + ": cannot read " + std::to_string(size) +
-                  " bytes at byte " + std::to_string(offset));
-  };
-  unsigned char file_header[detail::kFileHeaderBytes] = {};
-  if (total >= detail::kFileHeaderBytes) read_exactly(file_header, sizeof file_header, 0);
-  check_file_header(file_header, total, lazy->file, detail::kLocalMapsMagic);
-  // Each record's header and the distance that starts its payload, in one read.
-  map.distances_.resize(contents.local_maps.records);
-  lazy->spans = frame_records(
-      total, lazy->file, contents.local_maps, detail::kLocalMapsFile,
-      [&](std::size_t index, std::size_t offset, unsigned char* header) {
-        unsigned char start[detail::kRecordHeaderBytes + sizeof(double)] = {};
-        const std::size_t size = std::min(sizeof start, total - offset);
-        read_exactly(start, size, offset);
-        std::memcpy(header, start, detail::kRecordHeaderBytes);
-        std::uint32_t payload = 0;
-        std::memcpy(&payload, start, 4);
-        if (payload < sizeof(double) || size < sizeof start)
-          throw Error(lazy->file.string() + ": record " + std::to_string(index) + " (byte " +
-                      std::to_string(offset) + "): field distance: the record ends before it");
-        std::memcpy(&map.distances_[index], start + detail::kRecordHeaderBytes, sizeof(double));
-      });
+  check_file_header(lazy->fd, lazy->file, std::size_t(contents.local_maps.bytes));
+  if (contents.index) {
+    lazy->spans = read_index(directory, contents, map.distances_);
+  } else {
+    lazy->spans = scan_frames(lazy->fd, lazy->file, contents.local_maps, map.distances_);
+  }
   check_increasing(map.distances_, lazy->file, "local map");
+  // A repeat starts at the beginning of the path: the first local maps are read while it waits
+  // for its sensors.
+  if (!lazy->spans.empty()) lazy->wanted = 0;
   lazy->thread = std::thread([raw = lazy.get()] { raw->run(); });
   map.lazy_ = std::move(lazy);
   return map;
@@ -480,7 +646,9 @@ void Map::prefetch(double distance) const {
   if (!lazy_ || distances_.empty()) return;
   {
     std::lock_guard<std::mutex> lock(lazy_->mutex);
-    lazy_->wanted = nearest_local_map(distance);
+    const std::size_t nearest = nearest_local_map(distance);
+    lazy_->keep_around(nearest);  // the robot is there now: what lies behind it is not needed
+    lazy_->wanted = nearest;
   }
   lazy_->wake.notify_one();
 }

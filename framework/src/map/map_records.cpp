@@ -274,8 +274,30 @@ DecodedLocalMap decode_local_map(ByteReader& in, const DescriptorInfo& expected)
   return decoded;
 }
 
+std::string encode_index_entry(const IndexEntry& entry) {
+  std::string payload;
+  ByteWriter out(payload);
+  out.put(entry.offset);
+  out.put(entry.size);
+  out.put(entry.crc);
+  out.put(entry.distance);
+  return payload;  // kIndexEntryBytes
+}
+
+IndexEntry decode_index_entry(const unsigned char* payload) {
+  IndexEntry entry;
+  std::memcpy(&entry.offset, payload, 8);
+  std::memcpy(&entry.size, payload + 8, 4);
+  std::memcpy(&entry.crc, payload + 12, 4);
+  std::memcpy(&entry.distance, payload + 16, 8);
+  return entry;
+}
+
 nlohmann::json manifest_to_json(const ManifestContents& contents) {
   const MapManifest& m = contents.manifest;
+  nlohmann::json files = {{kProfileFile, committed_json(contents.profile)},
+                          {kLocalMapsFile, committed_json(contents.local_maps)}};
+  if (contents.index) files[kIndexFile] = committed_json(*contents.index);
   return {
       {"format", "bearnav-map"},
       {"format_version", m.format_version},
@@ -293,9 +315,7 @@ nlohmann::json manifest_to_json(const ManifestContents& contents) {
       {"robot", m.robot},
       {"map_spacing", m.map_spacing},
       {"path_length", m.path_length},
-      {"files",
-       {{kProfileFile, committed_json(contents.profile)},
-        {kLocalMapsFile, committed_json(contents.local_maps)}}},
+      {"files", files},
   };
 }
 
@@ -337,6 +357,8 @@ ManifestContents read_manifest(const std::filesystem::path& directory) {
   m.path_length = reader.non_negative("/path_length");
   contents.profile = read_committed(reader, kProfileFile);
   contents.local_maps = read_committed(reader, kLocalMapsFile);
+  if (root.contains("files") && root["files"].is_object() && root["files"].contains(kIndexFile))
+    contents.index = read_committed(reader, kIndexFile);
   return contents;
 }
 

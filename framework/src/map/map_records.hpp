@@ -4,6 +4,7 @@
 #include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "bearnav/error.hpp"
@@ -17,8 +18,10 @@ static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "map format I/O assumes
 inline constexpr const char* kManifestFile = "manifest.json";
 inline constexpr const char* kProfileFile = "profile.bin";
 inline constexpr const char* kLocalMapsFile = "local_maps.bin";
+inline constexpr const char* kIndexFile = "local_maps.idx";
 inline constexpr const char kProfileMagic[9] = "BNPROFIL";
 inline constexpr const char kLocalMapsMagic[9] = "BNLOCMAP";
+inline constexpr const char kIndexMagic[9] = "BNMAPIDX";
 inline constexpr std::size_t kFileHeaderBytes = 16;   // magic[8], u32 version, u32 reserved
 inline constexpr std::size_t kRecordHeaderBytes = 8;  // u32 payload bytes, u32 CRC32 of payload
 
@@ -79,6 +82,19 @@ struct DecodedLocalMap {
 };
 DecodedLocalMap decode_local_map(ByteReader& reader, const DescriptorInfo& expected);
 
+// Where one local map record lies in local_maps.bin and what it starts with (format 3): the
+// index lets a repeat open a map of any length by reading one small file.
+struct IndexEntry {
+  std::uint64_t offset = 0;  // of the record's header
+  std::uint32_t size = 0;    // of its payload
+  std::uint32_t crc = 0;     // CRC-32C of its payload
+  double distance = 0.0;
+};
+inline constexpr std::size_t kIndexEntryBytes = 24;
+std::string encode_index_entry(const IndexEntry& entry);
+// `payload` holds kIndexEntryBytes bytes.
+IndexEntry decode_index_entry(const unsigned char* payload);
+
 // How much of a data file the manifest has made part of the map.
 struct CommittedFile {
   std::size_t records = 0;
@@ -89,6 +105,7 @@ struct ManifestContents {
   MapManifest manifest;
   CommittedFile profile;
   CommittedFile local_maps;
+  std::optional<CommittedFile> index;  // written since format 3
 };
 
 nlohmann::json manifest_to_json(const ManifestContents& contents);

@@ -119,7 +119,8 @@ struct MapWriter::Impl {
         profile(start, directory / detail::kProfileFile,
                 detail::file_header(detail::kProfileMagic)),
         local_maps(start, directory / detail::kLocalMapsFile,
-                   detail::file_header(detail::kLocalMapsMagic)) {
+                   detail::file_header(detail::kLocalMapsMagic)),
+        index(start, directory / detail::kIndexFile, detail::file_header(detail::kIndexMagic)) {
     contents.manifest = std::move(m);
     contents.manifest.format_version = kMapFormatVersion;
     contents.manifest.complete = false;
@@ -130,11 +131,13 @@ struct MapWriter::Impl {
     if (options.fsync) {
       profile.sync();
       local_maps.sync();
+      index.sync();
     }
     contents.manifest.path_length = path_length;
     contents.manifest.complete = complete;
     contents.profile = {profile_records, profile.bytes()};
     contents.local_maps = {local_map_records, local_maps.bytes()};
+    contents.index = detail::CommittedFile{local_map_records, index.bytes()};
     write_file_atomically(directory / detail::kManifestFile,
                           detail::manifest_to_json(contents).dump(2) + "\n", options.fsync);
     start.committed = true;
@@ -146,6 +149,7 @@ struct MapWriter::Impl {
   detail::ManifestContents contents;
   AppendFile profile;
   AppendFile local_maps;
+  AppendFile index;
   std::size_t profile_records = 0;
   std::size_t local_map_records = 0;
 };
@@ -177,7 +181,14 @@ void MapWriter::add_local_map(const LocalMap& local_map) {
                 descriptor_type_name(expected.type) + " x " + std::to_string(expected.length));
   if (!local_map.thumbnail.empty() && local_map.thumbnail.type() != CV_8UC1)
     throw Error(impl_->directory.string() + ": a local map thumbnail must be 8-bit greyscale");
-  impl_->local_maps.append(detail::frame_record(detail::encode_local_map(local_map, expected)));
+  const std::string record = detail::frame_record(detail::encode_local_map(local_map, expected));
+  detail::IndexEntry entry;
+  entry.offset = impl_->local_maps.bytes();
+  std::memcpy(&entry.size, record.data(), 4);
+  std::memcpy(&entry.crc, record.data() + 4, 4);
+  entry.distance = local_map.distance;
+  impl_->local_maps.append(record);
+  impl_->index.append(detail::frame_record(detail::encode_index_entry(entry)));
   ++impl_->local_map_records;
 }
 
