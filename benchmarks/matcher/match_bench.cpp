@@ -2,6 +2,7 @@
 // run, on 1600 x 1600 binary and float descriptors, and the whole repeat step (extract the view, match it
 // against the map's features, vote) at 640x480 with 1600 features per frontend, on one thread.
 #include <opencv2/core/utility.hpp>
+#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -41,6 +42,14 @@ Timing time_runs(int repeats, const std::function<void()>& run) {
   }
   std::sort(ms.begin(), ms.end());
   return {ms[ms.size() / 2], ms.front()};
+}
+
+// This thread's CPU time: on a shared machine a step's wall time includes waiting for a core,
+// which this leaves out.
+double thread_cpu_ms() {
+  timespec now{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+  return double(now.tv_sec) * 1e3 + double(now.tv_nsec) * 1e-6;
 }
 
 struct ImagePair {
@@ -185,17 +194,18 @@ int main(int argc, char** argv) {
     std::printf("\nwhole step at 640x480 (%s): extract the view, match against the map's "
                 "features, vote; ms, median of %d, 1 thread\n",
                 pair.label.c_str(), repeats);
-    std::printf("%-12s %-9s %-8s %9s %9s %9s %9s %9s %8s\n", "frontend", "v. limit", "path",
-                "extract", "match", "vote", "step", "min step", "shift");
+    std::printf("%-12s %-9s %-8s %9s %9s %9s %9s %9s %9s %8s\n", "frontend", "v. limit", "path",
+                "extract", "match", "vote", "step", "min step", "CPU step", "shift");
     for (const auto& e : extracted)
       for (const double limit : {kNoLimit, voting->max_vertical_displacement()})
       for (const auto& path : bearnav::match_paths()) {
         bearnav::MatchingParams params;
         params.ratio = 1.0;
         params.max_vertical_px = limit;
-        std::vector<double> extract_ms, match_ms, vote_ms;
+        std::vector<double> extract_ms, match_ms, vote_ms, cpu_ms;
         bearnav::VoteResult vote;
         const Timing step = time_runs(repeats, [&] {
+          const double cpu0 = thread_cpu_ms();
           const auto t0 = std::chrono::steady_clock::now();
           const bearnav::Features view = e.pipeline->extract(pair.view);
           const auto t1 = std::chrono::steady_clock::now();
@@ -206,15 +216,16 @@ int main(int argc, char** argv) {
           extract_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
           match_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
           vote_ms.push_back(std::chrono::duration<double, std::milli>(t3 - t2).count());
+          cpu_ms.push_back(thread_cpu_ms() - cpu0);
         });
         auto med = [](std::vector<double> v) {
           std::sort(v.begin(), v.end());
           return v[v.size() / 2];
         };
-        std::printf("%-12s %-9s %-8s %9.3f %9.3f %9.3f %9.3f %9.3f %+8.1f\n",
+        std::printf("%-12s %-9s %-8s %9.3f %9.3f %9.3f %9.3f %9.3f %9.3f %+8.1f\n",
                     e.frontend.label.c_str(), std::isinf(limit) ? "none" : "100 px", path.c_str(),
                     med(extract_ms), med(match_ms), med(vote_ms), step.median_ms, step.min_ms,
-                    vote.shift_px);
+                    med(cpu_ms), vote.shift_px);
       }
   } catch (const bearnav::Error& e) {
     std::fprintf(stderr, "bearnav match-bench: %s\n", e.what());

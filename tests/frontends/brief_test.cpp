@@ -4,6 +4,7 @@
 
 #include "bearnav/error.hpp"
 #include "bearnav/synthetic.hpp"
+#include "brief_pattern.hpp"
 #include "frontend_test_util.hpp"
 
 namespace bearnav::test {
@@ -50,6 +51,38 @@ TEST(Brief, DeclaresAHammingDescriptorOnly) {
   EXPECT_EQ(info.length, 32);
   std::vector<cv::KeyPoint> keypoints;
   EXPECT_THROW(brief->detect(scene(), keypoints), Error);
+}
+
+// The descriptor by its definition, pixel by pixel: bit i is set iff the sum of the grey levels
+// in the box around the keypoint plus test i's first point is below that around its second.
+// The plugin computes the same sums another way, for speed; its bits must not change.
+TEST(Brief, BitsAreTheBoxSumTestsOfThePattern) {
+  const cv::Mat image = scene();
+  const std::vector<cv::KeyPoint> keypoints = inner_corners(image);
+  ASSERT_GT(keypoints.size(), 100u);
+  for (const int smoothing : {1, 9, 31}) {
+    for (const int bytes : {16, 32, 64}) {
+      auto brief = make_frontend("brief", {{"bytes", bytes}, {"smoothing_size", smoothing}});
+      const cv::Mat descriptors = describe_all(*brief, image, keypoints);
+      const auto pattern = brief::gaussian_test_pattern(bytes * 8, 48);
+      const int half = smoothing / 2;
+      const auto box = [&](cv::Point at) {
+        int sum = 0;
+        for (int y = at.y - half; y <= at.y + half; ++y)
+          for (int x = at.x - half; x <= at.x + half; ++x) sum += image.at<std::uint8_t>(y, x);
+        return sum;
+      };
+      int wrong = 0;
+      for (std::size_t k = 0; k < keypoints.size(); k += 7) {
+        const cv::Point centre(cvRound(keypoints[k].pt.x), cvRound(keypoints[k].pt.y));
+        for (std::size_t i = 0; i < pattern.size(); ++i) {
+          const bool bit = (descriptors.at<std::uint8_t>(int(k), int(i / 8)) >> (i % 8)) & 1;
+          wrong += bit != (box(centre + pattern[i].x) < box(centre + pattern[i].y));
+        }
+      }
+      EXPECT_EQ(wrong, 0) << "bytes " << bytes << ", smoothing " << smoothing;
+    }
+  }
 }
 
 TEST(Brief, SameImageGivesIdenticalBitsTwiceAndAcrossInstances) {
