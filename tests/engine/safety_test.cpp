@@ -444,5 +444,74 @@ TEST(Safety, AStepThatOverrunsSeveralPeriodsStopsALiveRobot) {
   EXPECT_GE(sent_during_slow_step(robot, stopped), 1);
 }
 
+// 8. A repeat reads its local maps on demand (Map::open), so a record corrupt on the disk is met
+// in the middle of the route: the run ends there, naming the record, with the robot stopped.
+
+// Where local map record `index` starts in local_maps.bin, found by walking the record frames
+// (maps/FORMAT.md) rather than through the index that the map under test reads.
+std::uint64_t record_offset(const fs::path& file, std::size_t index) {
+  std::ifstream in(file, std::ios::binary);
+  std::uint64_t offset = 16;
+  for (std::size_t i = 0; i < index; ++i) {
+    in.seekg(std::streamoff(offset));
+    std::uint32_t size = 0;
+    in.read(reinterpret_cast<char*>(&size), 4);
+    offset += 8 + size;
+  }
+  return offset;
+}
+
+TEST(Safety, ACorruptRecordMetWhileRepeatingStopsTheRobotNamingTheRecord) {
+  test::TempDir temp;
+  const fs::path dir = temp.path() / "map";
+  constexpr std::size_t kBad = 8;
+  double bad_distance = 0.0;
+  {
+    const Map map = teach_fake(dir);
+    ASSERT_GT(map.local_map_count(), kBad + 2);
+    bad_distance = map.local_maps()[kBad].distance;
+  }
+  // A byte among the record's keypoints: its frame and distance stay readable, its CRC fails.
+  {
+    const std::uint64_t at = record_offset(dir / "local_maps.bin", kBad) + 8 + 120;
+    std::fstream stream(dir / "local_maps.bin", std::ios::in | std::ios::out | std::ios::binary);
+    stream.seekg(std::streamoff(at));
+    const char byte = static_cast<char>(stream.get());
+    stream.seekp(std::streamoff(at));
+    stream.put(static_cast<char>(~byte));
+  }
+  const Map map = Map::open(dir);  // reads the index only, so it succeeds
+  WatchedRobot robot(kStraight);
+  const Aligner aligner = make_aligner(Config::builtin_default(), test::build_registry());
+  std::vector<TelemetryRecord> steps;
+  RunHooks hooks;
+  hooks.on_step = [&](const StepSnapshot& step) { steps.push_back(*step.record); };
+  std::string error;
+  try {
+    repeat(robot, aligner, map, RepeatSettings{}, hooks);
+  } catch (const Error& e) {
+    error = e.what();
+  }
+  EXPECT_NE(error.find("local_maps.bin: record " + std::to_string(kBad) + " "), std::string::npos)
+      << error;
+  EXPECT_NE(error.find("field crc32c"), std::string::npos) << error;
+  // It drove by the good local maps up to the bad one, then stopped.
+  ASSERT_FALSE(steps.empty());
+  double furthest = 0.0;
+  for (const TelemetryRecord& step : steps) furthest = std::max(furthest, step.distance);
+  EXPECT_NEAR(furthest, bad_distance, 0.2);
+  ASSERT_GE(robot.commands.size(), 2u);
+  EXPECT_GT(robot.commands[robot.commands.size() - 2].velocity.linear, 0.0);
+  EXPECT_TRUE(stopped(robot.commands.back().velocity)) << "the last command must be zero";
+  // bearnav map info checks everything up front and refuses the map naming the same record.
+  try {
+    Map::load(dir);
+    ADD_FAILURE() << "Map::load accepted the corrupt map";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("record " + std::to_string(kBad) + " "),
+              std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace bearnav

@@ -272,6 +272,58 @@ TEST(LazyMap, BrokenFramesAreRefusedWhenOpening) {
   }
 }
 
+// Format 3 opens from local_maps.idx; a corrupt or inconsistent index is refused naming it, by
+// the lazy open and by the full load alike, and a map without one opens by scanning the frames.
+TEST(LazyMap, TheIndexIsCheckedAndAMapWithoutOneIsScanned) {
+  test::TempDir temp;
+  const fs::path dir = temp.path() / "map";
+  const auto written = write_map(dir, CV_8U, 32, 4);
+  const fs::path index = dir / "local_maps.idx";
+  EXPECT_EQ(fs::file_size(index), 16u + 4 * 32u);
+  const auto open_error = [&] {
+    try {
+      Map::open(dir);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string pristine = dir.string() + "-pristine";
+  fs::copy(dir, pristine);
+  flip_byte(index, 16 + 2 * 32 + 8 + 3);  // entry 2's offset
+  for (const std::string& error : {open_error(), load_error(dir)}) {
+    EXPECT_NE(error.find("local_maps.idx: record 2"), std::string::npos) << error;
+    EXPECT_NE(error.find("field crc32c"), std::string::npos) << error;
+  }
+  // An index whose entries are valid records but not those of the data file.
+  fs::remove_all(dir);
+  fs::copy(pristine, dir);
+  {
+    // Entry 1 of a map whose local maps are larger, spliced into this index.
+    const auto read_all = [](const fs::path& file) {
+      std::ifstream in(file, std::ios::binary);
+      return std::string((std::istreambuf_iterator<char>(in)), {});
+    };
+    write_map(temp.path() / "wide", CV_8U, 64, 4);
+    std::string bytes = read_all(index);
+    bytes.replace(16 + 32, 32, read_all(temp.path() / "wide" / "local_maps.idx").substr(16 + 32, 32));
+    std::ofstream(index, std::ios::binary | std::ios::trunc) << bytes;
+  }
+  for (const std::string& error : {open_error(), load_error(dir)})
+    EXPECT_NE(error.find("local_maps.idx: record 1"), std::string::npos) << error;
+  // Versions 1 and 2 have no index: the manifest does not name one.
+  fs::remove_all(dir);
+  fs::copy(pristine, dir);
+  nlohmann::json manifest = nlohmann::json::parse(std::ifstream(dir / "manifest.json"));
+  manifest["files"].erase("local_maps.idx");
+  manifest["format_version"] = 2;
+  std::ofstream(dir / "manifest.json", std::ios::trunc) << manifest.dump();
+  fs::remove(index);
+  const Map scanned = Map::open(dir);
+  ASSERT_EQ(scanned.local_map_count(), written.size());
+  for (std::size_t i = 0; i < written.size(); ++i) expect_same(written[i], *scanned.local_map(i));
+}
+
 TEST(LazyMap, PrefetchReadsAheadOnItsOwnThread) {
   test::TempDir temp;
   write_map(temp.path() / "map", CV_8U, 32, 20);
@@ -324,6 +376,10 @@ TEST(MapFormat, UncommittedAndTornRecordsAreIgnored) {
   EXPECT_FALSE(map.manifest().complete);
   EXPECT_EQ(map.local_maps().size(), 3u);
   EXPECT_DOUBLE_EQ(map.length(), 0.4);
+  // The index entry of the uncommitted local map is ignored as well.
+  const Map opened = Map::open(dir);
+  ASSERT_EQ(opened.local_map_count(), 3u);
+  expect_same(map.local_maps()[2], *opened.local_map(2));
 }
 
 TEST(MapFormat, WriterRefusesAnExistingMapAndForeignDescriptors) {
