@@ -97,12 +97,14 @@ class BEARNAV_API MapWriter {
 
 class BEARNAV_API Map {
  public:
-  // Checks the format version, the record sizes and every record's CRC32; a problem is an Error
-  // naming the file and the field. The local maps' descriptors (and thumbnails) are row views of
-  // one block per map, kept alive by cv::Mat reference counting as long as any of them is.
+  // Checks the format version, the record sizes, every record's CRC32 and that the local map
+  // index (format 3) describes the records; a problem is an Error naming the file and the field.
+  // The local maps' descriptors (and thumbnails) are row views of one block per map, kept alive
+  // by cv::Mat reference counting as long as any of them is.
   static Map load(const std::filesystem::path& directory);
-  // What a repeat uses: reads the manifest, the profile and each local map record's frame and
-  // distance, and nothing else, so that opening and holding a map of any length costs little.
+  // What a repeat uses: reads the manifest, the profile and the local map index (format 3; older
+  // maps: each local map record's frame and distance), and nothing else, so that opening and
+  // holding a map of any length costs little.
   // Local maps are read when asked for and kept in a small cache around the last one asked for;
   // a background thread reads the first ones at once and, after prefetch(), those ahead. A record found corrupt when it is read is an
   // Error naming the file, the record and the field (Map::load would have refused the map).
