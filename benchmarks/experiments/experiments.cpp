@@ -19,20 +19,14 @@
 #include "bearnav/engine.hpp"
 #include "bearnav/evaluation.hpp"
 #include "bearnav/image_io.hpp"
+#include "sim_setup.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 using namespace bearnav;
-
-struct Frontend {
-  std::string name;
-  nlohmann::json feature;
-};
-const std::vector<Frontend> kFrontends = {
-    {"orb", {{"detector", "orb"}}},
-    {"agast+brief", {{"detector", "agast"}, {"descriptor", "brief"}}},
-    {"surf", {{"detector", "surf"}}}};
+using experiments::Frontend;
+using experiments::world_of;
 
 // The paper's displacements at the start of the repeat: 1 m (here sideways, outwards) and 0.9 m
 // longitudinal + 0.8 m lateral.
@@ -56,7 +50,8 @@ const std::vector<std::string> kExperiments = {"profile", "vision", "combined", 
 bool parse(int argc, char** argv, Options& options) {
   cli::Args args(
       "bearnav experiment [profile|vision|combined|model|all ...] [--frontend NAME|all] "
-      "[--loops N] [--path oval|lemniscate|square] [--out DIR]",
+      "[--loops N] [--path oval|lemniscate|square] [--out DIR]\n"
+      "       bearnav experiment robustness --help",
       "Runs the paper's closed-loop experiments on the simulated robot and writes a CSV and a PNG "
       "plot per run into the output folder. Vision-only runs stop at 3 loops. The lemniscate's "
       "world has its landmarks 4-12 m from the path, the others 2-8 m.");
@@ -81,18 +76,11 @@ bool parse(int argc, char** argv, Options& options) {
   options.path = args.get_optional("path").value_or("");
   options.out = args.get("out");
   const std::string frontend = args.get("frontend");
-  for (const Frontend& known : kFrontends)
+  for (const Frontend& known : experiments::shipped_frontends())
     if (frontend == "all" || frontend == known.name) options.frontends.push_back(known);
   if (options.frontends.empty())
     throw Error("--frontend: expected orb, agast+brief, surf or all, got '" + frontend + "'");
   return true;
-}
-
-// The paper ran the lemniscate in a larger hall than the oval, with landmarks farther away, and
-// explains its slower convergence by that; the simulated worlds differ the same way.
-nlohmann::json world_of(const std::string& path) {
-  if (path == "lemniscate") return {{"min_distance", 4.0}, {"max_distance", 12.0}};
-  return nlohmann::json::object();
 }
 
 nlohmann::json robot_params(const std::string& path, const nlohmann::json& extra) {
@@ -307,6 +295,8 @@ class Experiments {
 
 int main(int argc, char** argv) {
   try {
+    if (argc > 1 && std::string(argv[1]) == "robustness")
+      return experiments::robustness_main(argc - 1, argv + 1);
     Options options;
     if (!parse(argc, argv, options)) return 0;
     Experiments(std::move(options)).run_all();

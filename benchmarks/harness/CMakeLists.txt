@@ -1,6 +1,6 @@
 # `bearnav bench` runs this executable git-style; it depends on the framework only.
 add_executable(bearnav_bench
-  main.cpp bench_config.cpp dataset.cpp night.cpp runner.cpp report.cpp shard.cpp slurm.cpp)
+  main.cpp bench_config.cpp dataset.cpp gating.cpp night.cpp runner.cpp report.cpp shard.cpp slurm.cpp)
 set_target_properties(bearnav_bench PROPERTIES OUTPUT_NAME bearnav-bench)
 target_compile_options(bearnav_bench PRIVATE -Wall -Wextra)
 target_link_libraries(bearnav_bench PRIVATE bearnav::bearnav bearnav::tools)

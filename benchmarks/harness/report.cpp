@@ -11,6 +11,7 @@
 #include "bearnav/error.hpp"
 #include "bearnav/image_io.hpp"
 #include "bearnav/plot.hpp"
+#include "gating.hpp"
 
 namespace fs = std::filesystem;
 
@@ -97,7 +98,7 @@ std::string pairs_csv(const BenchConfig& bench, const std::vector<Dataset>& data
   std::ostringstream out;
   out << "pipeline,dataset,condition,map,view,place,map_session,view_session,shift_px,"
          "estimated_shift_px,error_px,conclusive,support,matches,map_features,view_features,"
-         "detect_ms,describe_ms,match_ms,vote_ms\n";
+         "detect_ms,describe_ms,match_ms,vote_ms,considered,runner_up\n";
   for (const PairResult& r : results) {
     const Dataset& d = datasets[r.dataset];
     const ImagePair& pair = d.pairs[r.pair];
@@ -110,7 +111,7 @@ std::string pairs_csv(const BenchConfig& bench, const std::vector<Dataset>& data
         << (r.conclusive ? fixed(r.error_px, 2) : "") << ',' << (r.conclusive ? 1 : 0) << ','
         << r.support << ',' << r.matches << ',' << r.map_features << ',' << r.view_features << ','
         << fixed(r.detect_ms, 3) << ',' << fixed(r.describe_ms, 3) << ',' << fixed(r.match_ms, 3)
-        << ',' << fixed(r.vote_ms, 3) << '\n';
+        << ',' << fixed(r.vote_ms, 3) << ',' << r.considered << ',' << r.runner_up << '\n';
   }
   return out.str();
 }
@@ -339,7 +340,10 @@ std::string write_report(const fs::path& out, const BenchConfig& bench,
   write_text(out / "pairs.csv", pairs_csv(bench, datasets, results));
   write_text(out / "summary.csv", summary_csv(bench, datasets, summaries));
   write_text(out / "breakdown.csv", breakdown_csv(bench, datasets, summaries));
-  const std::string markdown = summary_markdown(bench, datasets, summaries);
+  const GatingReport gating = gating_report(bench, datasets, results);
+  write_text(out / "gating.csv", gating.csv);
+  const std::string markdown = summary_markdown(bench, datasets, summaries) +
+                               (gating.markdown.empty() ? "" : "\n" + gating.markdown);
   write_text(out / "summary.md", "# Benchmark summary\n\n" + markdown +
                                      place_markdown(bench, datasets, summaries));
   write_figures(out, bench, datasets, summaries);

@@ -174,6 +174,8 @@ std::vector<PairResult> run_benchmark(const BenchConfig& bench,
     r.shift_px = aligned.vote.shift_px;
     r.error_px = aligned.vote.shift_px - dataset.pairs[r.pair].shift_px;
     r.support = aligned.vote.support;
+    r.considered = aligned.vote.considered;
+    r.runner_up = aligned.vote.runner_up_support;
     r.matches = static_cast<int>(aligned.matches.size());
     r.map_features = static_cast<int>(map.features.keypoints.size());
     r.view_features = static_cast<int>(view.features.keypoints.size());

@@ -14,6 +14,8 @@ struct PairResult {
   double shift_px = 0.0;
   double error_px = 0.0;  // estimate minus ground truth; meaningless when inconclusive
   int support = 0;
+  int considered = 0;  // matches that voted
+  int runner_up = 0;   // support of the strongest other peak
   int matches = 0;
   int map_features = 0, view_features = 0;
   // Extraction times are those of the two images (each extracted once and reused).

@@ -75,7 +75,7 @@ void copy_into(const fs::path& from, const fs::path& to) {
 // One result per line, every number exactly as computed so that a merge reports the same digits.
 const char* const kResultsHeader =
     "pipeline,dataset,condition,pair,conclusive,shift_px,error_px,support,matches,map_features,"
-    "view_features,detect_ms,describe_ms,match_ms,vote_ms";
+    "view_features,detect_ms,describe_ms,match_ms,vote_ms,considered,runner_up";
 
 std::string exact(double value) {
   char text[40];
@@ -91,7 +91,7 @@ std::string results_csv(const std::vector<PairResult>& results) {
         << (r.conclusive ? 1 : 0) << ',' << exact(r.shift_px) << ',' << exact(r.error_px) << ','
         << r.support << ',' << r.matches << ',' << r.map_features << ',' << r.view_features << ','
         << exact(r.detect_ms) << ',' << exact(r.describe_ms) << ',' << exact(r.match_ms) << ','
-        << exact(r.vote_ms) << '\n';
+        << exact(r.vote_ms) << ',' << r.considered << ',' << r.runner_up << '\n';
   return out.str();
 }
 
@@ -110,9 +110,9 @@ std::vector<PairResult> parse_results(const fs::path& file) {
       v.push_back(std::strtod(field.c_str(), &end));
       ok = ok && !field.empty() && *end == '\0';
     }
-    if (!ok || v.size() != 15)
+    if (!ok || v.size() != 17)
       throw Error(file.string() + ": line " + std::to_string(number) +
-                  ": expected 15 numbers as in the header");
+                  ": expected 17 numbers as in the header");
     PairResult r;
     r.pipeline = static_cast<int>(v[0]), r.dataset = static_cast<int>(v[1]);
     r.condition = static_cast<int>(v[2]), r.pair = static_cast<int>(v[3]);
@@ -121,6 +121,7 @@ std::vector<PairResult> parse_results(const fs::path& file) {
     r.support = static_cast<int>(v[7]), r.matches = static_cast<int>(v[8]);
     r.map_features = static_cast<int>(v[9]), r.view_features = static_cast<int>(v[10]);
     r.detect_ms = v[11], r.describe_ms = v[12], r.match_ms = v[13], r.vote_ms = v[14];
+    r.considered = static_cast<int>(v[15]), r.runner_up = static_cast<int>(v[16]);
     results.push_back(r);
   }
   return results;

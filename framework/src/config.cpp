@@ -28,9 +28,12 @@ const char* const kDefaultConfig = R"json({
   // map_spacing: metres between local maps; control_period: s per step; max_duration: s of robot time
   "teach": {"map_spacing": 0.2, "control_period": 0.1, "max_duration": 3600},
   // mode: profile+vision|profile|vision; gain: rad/s per rad of bearing; max_correction: rad/s;
-  // max_*: limits every command is clamped to (m/s, rad/s, m/s^2, rad/s^2), 0: the robot's own
+  // max_*: limits every command is clamped to (m/s, rad/s, m/s^2, rad/s^2), 0: the robot's own;
+  // inconclusive_streak: steps in a row without a conclusive vote after which the robot drives at
+  // inconclusive_speed (a fraction of the profile's speed) until one is conclusive; 0: never
   "repeat": {"mode": "profile+vision", "gain": 1.0, "max_correction": 1.0, "traversals": 1,
              "control_period": 0.1, "vision_only_speed": 0.3, "stall_timeout": 30,
+             "inconclusive_streak": 0, "inconclusive_speed": 0.5,
              "max_linear": 0, "max_angular": 0, "max_linear_accel": 0, "max_angular_accel": 0},
   // Seconds. startup: wait for the first odometry and frame; sensor: odometry older than this
   // stops the robot; camera: an older frame is not aligned; camera_stop: an older frame stops the

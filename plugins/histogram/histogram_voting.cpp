@@ -21,7 +21,9 @@ class HistogramVoting final : public bearnav::VotingStrategy {
         max_shift_px_(params.number_in("max_shift_px", 0.0, 1e5)),
         max_vertical_px_(params.non_negative_number("max_vertical_px")),
         inlier_window_bins_(params.number_in("inlier_window_bins", 0.5, 20.0)),
-        min_support_(params.integer_in("min_support", 1, 100000)) {
+        min_support_(params.integer_in("min_support", 1, 100000)),
+        min_fraction_(params.number_in("min_fraction", 0.0, 1.0)),
+        max_runner_up_ratio_(params.number_in("max_runner_up_ratio", 0.0, 1.0)) {
     if (bin_width_ < kMinBinWidth)
       throw bearnav::ParamError("/bin_width",
                                 "expected a number >= 0.1, got " + params.raw("bin_width").dump());
@@ -76,8 +78,11 @@ class HistogramVoting final : public bearnav::VotingStrategy {
       sum += dx;
       ++result.support;
     }
+    result.considered = considered;
     result.confidence = static_cast<double>(result.support) / considered;
-    result.conclusive = result.support >= min_support_;
+    result.runner_up_support = runner_up(result.scores, winner);
+    result.conclusive = result.support >= min_support_ && result.confidence >= min_fraction_ &&
+                        result.runner_up_support <= max_runner_up_ratio_ * result.support;
     if (result.support > 0) result.shift_px = sum / result.support;
     return result;
   }
@@ -97,11 +102,30 @@ class HistogramVoting final : public bearnav::VotingStrategy {
     return std::abs(a - centre_bin) < std::abs(b - centre_bin);
   }
 
+  // The strongest peak whose votes the winner's do not share: window sums (the whole bins within
+  // the inlier window) around every bin whose window leaves at least one bin free beside the
+  // winner's. A runner-up right beside the window would count the winner's own spread.
+  int runner_up(const std::vector<double>& scores, int winner) const {
+    const int reach = static_cast<int>(std::floor(inlier_window_bins_ - 0.5));
+    const int bins = static_cast<int>(scores.size());
+    std::vector<double> prefix(bins + 1, 0.0);
+    for (int b = 0; b < bins; ++b) prefix[b + 1] = prefix[b] + scores[b];
+    double best = 0.0;
+    for (int b = 0; b < bins; ++b) {
+      if (std::abs(b - winner) <= 2 * reach + 1) continue;
+      const double sum = prefix[std::min(bins, b + reach + 1)] - prefix[std::max(0, b - reach)];
+      best = std::max(best, sum);
+    }
+    return static_cast<int>(best);
+  }
+
   double bin_width_;
   double max_shift_px_;
   double max_vertical_px_;
   double inlier_window_bins_;
   int min_support_;
+  double min_fraction_;
+  double max_runner_up_ratio_;
 };
 
 bearnav::Plugin* create(const nlohmann::json& params) {
@@ -115,7 +139,7 @@ const bearnav::PluginDescriptor descriptor{
     bearnav::kPluginAbiVersion,
     "histogram",
     bearnav::PluginKind::Voting,
-    "1.0.0",
+    "1.1.0",
     "histogram of horizontal displacements; the fullest bin, refined by the mean of its inliers",
     R"({
       "bin_width": 20,            // px per histogram bin
@@ -123,7 +147,9 @@ const bearnav::PluginDescriptor descriptor{
       "max_vertical_px": 100,     // matches displaced more than this vertically do not vote (with
                                   // matching's prune_vertical, nor are they candidates)
       "inlier_window_bins": 1.5,  // matches this many bins around the winner are inliers
-      "min_support": 3            // fewer inliers than this is inconclusive
+      "min_support": 3,           // fewer inliers than this is inconclusive
+      "min_fraction": 0.0,        // nor is a winner with less than this share of the votes
+      "max_runner_up_ratio": 1.0  // nor one whose runner-up has more than this times its support
     })",
     &create};
 

@@ -100,6 +100,65 @@ TEST(HistogramVoting, ScoreCurveCoversTheImageWidth) {
   EXPECT_EQ(result.scores[10], 1.0);
 }
 
+TEST(HistogramVoting, FlatHistogramIsInconclusive) {
+  // Three votes every 20 px from -300 to +300: the plain vote finds a winner (support 9 >= 3),
+  // the gated one sees a runner-up as strong as the winner.
+  std::vector<cv::Point2f> shifts;
+  for (int x = -300; x <= 300; x += 20)
+    for (int i = 0; i < 3; ++i) shifts.push_back({static_cast<float>(x), 0});
+  const auto plain = histogram({{"min_fraction", 0.0}, {"max_runner_up_ratio", 1.0}})
+                         ->vote(displacements(shifts), kImage);
+  EXPECT_TRUE(plain.conclusive);
+  EXPECT_EQ(plain.support, 9);
+  EXPECT_EQ(plain.runner_up_support, 9);
+  EXPECT_EQ(plain.considered, 93);
+  const auto gated = histogram({{"max_runner_up_ratio", 0.7}})->vote(displacements(shifts), kImage);
+  EXPECT_FALSE(gated.conclusive);
+  const auto by_fraction = histogram({{"min_fraction", 0.2}})->vote(displacements(shifts), kImage);
+  EXPECT_FALSE(by_fraction.conclusive);
+}
+
+TEST(HistogramVoting, DistinctPeakAmongOutliersIsConclusive) {
+  std::mt19937 random(7);
+  std::uniform_real_distribution<float> anywhere(-500.f, 500.f);
+  std::normal_distribution<float> jitter(0.f, 2.f);
+  std::vector<cv::Point2f> shifts;
+  for (int i = 0; i < 40; ++i) shifts.push_back({-142.f + jitter(random), 0.f});
+  for (int i = 0; i < 60; ++i) shifts.push_back({anywhere(random), 0.f});
+  const auto result = histogram({{"min_fraction", 0.2}, {"max_runner_up_ratio", 0.5}})
+                          ->vote(displacements(shifts), kImage);
+  ASSERT_TRUE(result.conclusive);
+  EXPECT_NEAR(result.shift_px, -142.0, 1.5);
+  EXPECT_LT(result.runner_up_support, result.support / 2);
+}
+
+TEST(HistogramVoting, TwoNearlyEqualPeaksAreInconclusive) {
+  // The wild errors: 33 votes against 30 for another shift.
+  std::vector<cv::Point2f> shifts(33, {100, 0});
+  shifts.insert(shifts.end(), 30, {-200, 0});
+  const auto plain = histogram({{"max_runner_up_ratio", 1.0}})->vote(displacements(shifts), kImage);
+  EXPECT_TRUE(plain.conclusive);
+  EXPECT_DOUBLE_EQ(plain.shift_px, 100.0);
+  EXPECT_EQ(plain.runner_up_support, 30);
+  EXPECT_FALSE(histogram({{"max_runner_up_ratio", 0.7}})->vote(displacements(shifts), kImage)
+                   .conclusive);
+}
+
+TEST(HistogramVoting, RunnerUpLeavesOutTheWinnersSpread) {
+  // 20 px bins, inliers within 1.5 bins: the winner's votes lie in its bin and the next ones. A
+  // peak 1 or 3 bins away shares or touches them; 4 bins away it is a peak of its own.
+  std::vector<cv::Point2f> shifts(20, {40, 0});
+  shifts.insert(shifts.end(), 8, {60, 0});
+  shifts.insert(shifts.end(), 6, {100, 0});
+  const auto near = histogram()->vote(displacements(shifts), kImage);
+  EXPECT_EQ(near.support, 28);
+  // The 100 px votes, in the window around 120 px; the 60 px ones are the winner's.
+  EXPECT_EQ(near.runner_up_support, 6);
+  shifts.insert(shifts.end(), 7, {120, 0});
+  const auto far = histogram()->vote(displacements(shifts), kImage);
+  EXPECT_EQ(far.runner_up_support, 13);  // the window around 120 px also holds the 100 px votes
+}
+
 TEST(HistogramVoting, BadParametersNameTheKey) {
   try {
     histogram({{"bin_width", 0}});
@@ -109,6 +168,8 @@ TEST(HistogramVoting, BadParametersNameTheKey) {
   }
   EXPECT_THROW(histogram({{"min_support", 0}}), ParamError);
   EXPECT_THROW(histogram({{"max_vertical_px", -1}}), ParamError);
+  EXPECT_THROW(histogram({{"min_fraction", 1.5}}), ParamError);
+  EXPECT_THROW(histogram({{"max_runner_up_ratio", -0.1}}), ParamError);
 }
 
 }  // namespace

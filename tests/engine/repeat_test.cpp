@@ -13,9 +13,10 @@ namespace fs = std::filesystem;
 
 const std::vector<test::FakeRobot::Segment> kStraight = {{0.2, 0.0, 2.0}};
 
-// A map of the fake robot's straight path, taught with the config's frontend.
-Map teach_straight(const fs::path& dir, const Config& config) {
-  test::FakeRobot robot(kStraight);
+// A map of the fake robot's path (straight unless given), taught with the config's frontend.
+Map teach_path(const fs::path& dir, const Config& config,
+               const std::vector<test::FakeRobot::Segment>& path = kStraight) {
+  test::FakeRobot robot(path);
   const auto pipeline = make_pipeline(config, test::build_registry());
   TeachSettings settings;
   settings.write.fsync = false;
@@ -48,7 +49,7 @@ RepeatRun repeat_from(const Map& map, const Pose2D& start, RepeatMode mode, int 
 
 TEST(Repeat, VisionTurnsARobotThatIsTurnedLeftBackToTheRight) {
   test::TempDir temp;
-  const Map map = teach_straight(temp.path() / "map", Config::builtin_default());
+  const Map map = teach_path(temp.path() / "map", Config::builtin_default());
   const RepeatRun run = repeat_from(map, {0.0, 0.0, 0.15}, RepeatMode::ProfileAndVision);
   ASSERT_FALSE(run.steps.empty());
   const TelemetryRecord& first = run.steps.front();
@@ -62,7 +63,7 @@ TEST(Repeat, VisionTurnsARobotThatIsTurnedLeftBackToTheRight) {
 
 TEST(Repeat, ProfileOnlyKeepsTheHeadingError) {
   test::TempDir temp;
-  const Map map = teach_straight(temp.path() / "map", Config::builtin_default());
+  const Map map = teach_path(temp.path() / "map", Config::builtin_default());
   const RepeatRun run = repeat_from(map, {0.0, 0.0, 0.15}, RepeatMode::ProfileOnly);
   EXPECT_NEAR(run.end.theta, 0.15, 1e-9);
   EXPECT_EQ(run.steps.front().matches, 0);
@@ -70,14 +71,14 @@ TEST(Repeat, ProfileOnlyKeepsTheHeadingError) {
 
 TEST(Repeat, VisionOnlyDrivesAtConstantSpeedWithoutTheProfileTurn) {
   test::TempDir temp;
-  const Map map = teach_straight(temp.path() / "map", Config::builtin_default());
+  const Map map = teach_path(temp.path() / "map", Config::builtin_default());
   const RepeatRun run = repeat_from(map, {0.0, 0.0, 0.0}, RepeatMode::VisionOnly);
   for (const TelemetryRecord& step : run.steps) EXPECT_EQ(step.command.linear, 0.3);
 }
 
 TEST(Repeat, TraversalsLoopThePathCarryingTheOvershootOver) {
   test::TempDir temp;
-  const Map map = teach_straight(temp.path() / "map", Config::builtin_default());
+  const Map map = teach_path(temp.path() / "map", Config::builtin_default());
   const RepeatRun run = repeat_from(map, {}, RepeatMode::ProfileOnly, 3);
   ASSERT_EQ(run.result.loops.size(), 3u);
   EXPECT_EQ(run.steps.back().traversal, 2);
@@ -86,9 +87,59 @@ TEST(Repeat, TraversalsLoopThePathCarryingTheOvershootOver) {
   for (const TelemetryRecord& step : run.steps) EXPECT_LT(step.distance, map.length());
 }
 
+TEST(Repeat, SlowsDownAfterAStreakOfInconclusiveVotes) {
+  test::TempDir temp;
+  const Map map = teach_path(temp.path() / "map", Config::builtin_default());
+  const Config config = Config::from_json(
+      {{"repeat", {{"inconclusive_streak", 5}, {"inconclusive_speed", 0.5}}}}, "test config");
+  RepeatSettings settings = repeat_settings(config);
+  ASSERT_EQ(settings.inconclusive_streak, 5);
+  ASSERT_EQ(settings.inconclusive_speed, 0.5);
+  // No vote has a million inliers: every step is inconclusive.
+  const Config never = Config::from_json(
+      {{"voting", {{"name", "histogram"}, {"params", {{"min_support", 100000}}}}}}, "test config");
+  for (const Config* voting : {&never, &config}) {
+    test::FakeRobot robot(kStraight);
+    std::vector<TelemetryRecord> steps;
+    RunHooks hooks;
+    hooks.on_step = [&](const StepSnapshot& step) { steps.push_back(*step.record); };
+    repeat(robot, make_aligner(*voting, test::build_registry()), map, settings, hooks);
+    ASSERT_GT(steps.size(), 10u);
+    for (size_t i = 0; i < steps.size(); ++i) {
+      const bool slowed = voting == &never && i >= 4;
+      EXPECT_EQ(steps[i].conclusive, voting != &never) << "step " << i;
+      EXPECT_DOUBLE_EQ(steps[i].command.linear, slowed ? 0.1 : 0.2) << "step " << i;
+    }
+  }
+}
+
+TEST(Repeat, SlowDownScalesTheProfileTurnWithTheSpeed) {
+  // A quarter circle of radius 1 m at 0.2 m/s, driven by the profile alone at half speed: the
+  // turn rate halves with the speed, so the robot still drives the taught curve.
+  const std::vector<test::FakeRobot::Segment> arc = {{0.2, 0.2, 1.5}};
+  test::TempDir temp;
+  const Map map = teach_path(temp.path() / "arc", Config::builtin_default(), arc);
+  const Config never = Config::from_json(
+      {{"voting", {{"name", "histogram"}, {"params", {{"min_support", 100000}}}}}}, "test config");
+  std::vector<double> ends;
+  for (int streak : {0, 1}) {
+    test::FakeRobot robot(arc);
+    RepeatSettings settings;
+    settings.inconclusive_streak = streak;
+    settings.inconclusive_speed = 0.5;
+    std::vector<TelemetryRecord> steps;
+    RunHooks hooks;
+    hooks.on_step = [&](const StepSnapshot& step) { steps.push_back(*step.record); };
+    repeat(robot, make_aligner(never, test::build_registry()), map, settings, hooks);
+    EXPECT_NEAR(steps.back().command.linear, streak ? 0.1 : 0.2, 1e-9);
+    ends.push_back(robot.ground_truth()->theta);
+  }
+  EXPECT_NEAR(ends[1], ends[0], 0.03);
+}
+
 TEST(Repeat, RefusesAMapTaughtWithAnotherDescriptor) {
   test::TempDir temp;
-  const Map map = teach_straight(temp.path() / "map", Config::builtin_default());
+  const Map map = teach_path(temp.path() / "map", Config::builtin_default());
   const Config brief = Config::from_json(
       {{"feature", {{"detector", "agast"}, {"descriptor", "brief"}}}}, "test config");
   const Aligner aligner = make_aligner(brief, test::build_registry());

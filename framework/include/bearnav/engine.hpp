@@ -63,6 +63,10 @@ struct RepeatSettings {
   // Seconds of robot time without progress along the path after which the repeat gives up
   // (a profile that stops the robot, a robot held by an obstacle).
   double stall_timeout = 30.0;
+  // After this many steps in a row without a conclusive vote (0: never), drive at
+  // inconclusive_speed times the profile's speed until a vote is conclusive again.
+  int inconclusive_streak = 0;
+  double inconclusive_speed = 0.5;
   SafetySettings safety;
 };
 

@@ -21,6 +21,11 @@ struct VoteResult {
   double shift_px = 0.0;  // view x minus map x of the scene (positive: scene moved right)
   int support = 0;        // matches that agree with shift_px
   double confidence = 0.0;  // 0..1, support relative to all considered matches
+  int considered = 0;       // matches that voted (within the strategy's limits)
+  // Support of the strongest other peak, counted as the winner's but over votes that the winner's
+  // inliers do not share; 0 when the strategy does not look for one. A flat curve shows as a
+  // runner-up nearly as strong as the winner.
+  int runner_up_support = 0;
   std::vector<bool> inliers;  // one per input match
 
   // The score curve the strategy used, for display: scores[i] belongs to shift

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "bearnav/engine.hpp"
+#include "inconclusive.hpp"
 #include "safe_loop.hpp"
 
 namespace bearnav {
@@ -70,6 +71,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
   detail::ObserverFanout observers(backend, hooks, /*teaching=*/false);
   RepeatResult result;
   TelemetryRecord record;
+  detail::InconclusiveSlowdown slowdown(settings.inconclusive_streak, settings.inconclusive_speed);
   try {
     detail::wait_for_sensors(robot, clock, safety, use_vision, hooks);
     double age = 0.0;
@@ -149,11 +151,12 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
         }
       }
 
+      const double pace = slowdown.pace(use_vision && !record.conclusive);
       const Velocity wanted =
           settings.mode == RepeatMode::VisionOnly
-              ? Velocity{settings.vision_only_speed, record.correction}
-              : Velocity{profile.linear,
-                         profile_angular(map, distance, profile, settings.control_period) +
+              ? Velocity{pace * settings.vision_only_speed, record.correction}
+              : Velocity{pace * profile.linear,
+                         pace * profile_angular(map, distance, profile, settings.control_period) +
                              record.correction};
       record.command = robot.command(wanted);
       record.overruns = clock.overruns();

@@ -68,6 +68,8 @@ RepeatSettings repeat_settings(const Config& config) {
     settings.control_period = repeat.positive_number("control_period");
     settings.vision_only_speed = repeat.positive_number("vision_only_speed");
     settings.stall_timeout = repeat.positive_number("stall_timeout");
+    settings.inconclusive_streak = repeat.integer_in("inconclusive_streak", 0, 1000000);
+    settings.inconclusive_speed = repeat.number_in("inconclusive_speed", 0.05, 1.0);
     settings.safety = safety_settings(config);
     settings.safety.limits = {repeat.non_negative_number("max_linear"),
                               repeat.non_negative_number("max_angular"),

@@ -1,0 +1,157 @@
+#include "gating.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace bearnav::bench {
+namespace {
+
+// A threshold should give up at most this share of the right estimates of the set it is chosen
+// on: a vote left inconclusive costs a step steered by the profile, a wrong one steers on noise.
+constexpr double kRightKept = 0.95;
+
+struct Measure {
+  const char* name;
+  const char* rule;  // how the vote is gated on it
+  double (*of)(const PairResult&);
+  std::vector<double> candidates;
+};
+
+// Both as "higher is more distinct", so that one AUC and one threshold rule serve both.
+const std::vector<Measure>& measures() {
+  static const std::vector<Measure> all = {
+      {"support_fraction", "min_fraction",
+       [](const PairResult& r) { return r.considered ? double(r.support) / r.considered : 0.0; },
+       {0.01, 0.02, 0.03, 0.05, 0.075, 0.1, 0.15, 0.2, 0.3}},
+      {"runner_up_margin", "max_runner_up_ratio = 1 - t",
+       [](const PairResult& r) { return r.support ? 1.0 - double(r.runner_up) / r.support : 0.0; },
+       {0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7}}};
+  return all;
+}
+
+struct Scored {
+  double value;
+  bool right;
+};
+
+std::string fixed(double value, int decimals) {
+  if (std::isnan(value)) return "";
+  char text[64];
+  std::snprintf(text, sizeof(text), "%.*f", decimals, value);
+  return text;
+}
+
+// Conclusive estimates (by the plain vote) of the pipelines `p` selects on dataset d.
+template <typename Selects>
+std::vector<Scored> scored(const std::vector<Dataset>& datasets,
+                           const std::vector<PairResult>& results, int d, const Measure& m,
+                           Selects p) {
+  std::vector<Scored> out;
+  for (const PairResult& r : results)
+    if (r.dataset == d && r.condition == 0 && p(r.pipeline) && r.conclusive)
+      out.push_back({m.of(r), std::abs(r.error_px) <= datasets[d].tolerance_px});
+  return out;
+}
+
+// Probability that a right estimate scores above a wrong one, ties counting half.
+double auc(const std::vector<Scored>& s) {
+  double wins = 0, right = 0, wrong = 0;
+  for (const Scored& a : s) (a.right ? right : wrong) += 1;
+  for (const Scored& a : s)
+    if (a.right)
+      for (const Scored& b : s)
+        if (!b.right) wins += a.value > b.value ? 1.0 : a.value == b.value ? 0.5 : 0.0;
+  return right && wrong ? wins / (right * wrong) : NAN;
+}
+
+struct Kept {
+  double kept = 0, right_kept = 0, error_rate = 0;  // fractions; error rate among those kept
+};
+
+Kept keep(const std::vector<Scored>& s, double threshold) {
+  double kept = 0, right = 0, right_kept = 0;
+  for (const Scored& a : s) {
+    right += a.right;
+    if (a.value < threshold) continue;
+    ++kept;
+    right_kept += a.right;
+  }
+  return {s.empty() ? NAN : kept / s.size(), right ? right_kept / right : NAN,
+          kept ? 1.0 - right_kept / kept : NAN};
+}
+
+// The largest threshold that keeps kRightKept of the right estimates.
+double chosen_threshold(const std::vector<Scored>& s) {
+  std::vector<double> right;
+  for (const Scored& a : s)
+    if (a.right) right.push_back(a.value);
+  if (right.empty()) return NAN;
+  std::sort(right.begin(), right.end());
+  return right[static_cast<size_t>(std::floor((1.0 - kRightKept) * right.size()))];
+}
+
+}  // namespace
+
+GatingReport gating_report(const BenchConfig& bench, const std::vector<Dataset>& datasets,
+                           const std::vector<PairResult>& results) {
+  GatingReport report;
+  const int pipelines = static_cast<int>(bench.pipelines.size());
+  const int sets = static_cast<int>(datasets.size());
+  // One row per pipeline, and one for all of them pooled: a default serves every frontend.
+  std::vector<std::pair<std::string, int>> rows;
+  for (int p = 0; p < pipelines; ++p) rows.emplace_back(bench.pipelines[p].label, p);
+  if (pipelines > 1) rows.emplace_back("all pipelines", -1);
+  auto selects = [](int row) { return [row](int p) { return row < 0 || p == row; }; };
+
+  std::ostringstream csv;
+  csv << "pipeline,dataset,measure,auc,threshold,kept_percent,right_kept_percent,"
+         "error_rate_among_kept_percent\n";
+  for (const auto& [label, row] : rows)
+    for (int d = 0; d < sets; ++d)
+      for (const Measure& m : measures()) {
+        const std::vector<Scored> s = scored(datasets, results, d, m, selects(row));
+        const std::string key = "\"" + label + "\"," + datasets[d].name + "," + m.name + "," +
+                                fixed(auc(s), 3) + ",";
+        const Kept all = keep(s, -INFINITY);
+        csv << key << "none," << fixed(100 * all.kept, 1) << ',' << fixed(100 * all.right_kept, 1)
+            << ',' << fixed(100 * all.error_rate, 2) << '\n';
+        for (double t : m.candidates) {
+          const Kept k = keep(s, t);
+          csv << key << t << ',' << fixed(100 * k.kept, 1) << ',' << fixed(100 * k.right_kept, 1)
+              << ',' << fixed(100 * k.error_rate, 2) << '\n';
+        }
+      }
+  report.csv = csv.str();
+  if (sets < 2) return report;
+
+  std::ostringstream md;
+  md << "## Vote gating: threshold chosen on one set, reported on another\n\n"
+     << "Among the estimates the plain vote calls conclusive: a threshold is the largest that "
+        "keeps " << fixed(100 * kRightKept, 0) << "% of the right estimates of the tuning set; "
+        "AUC, kept and error rates are those of the test set.\n\n"
+     << "| pipeline | measure | tuned on | threshold | tested on | AUC | kept | right kept | "
+        "error among kept: plain -> gated |\n|---|---|---|---:|---|---:|---:|---:|---:|\n";
+  for (const auto& [label, row] : rows)
+    for (const Measure& m : measures())
+      for (int tune = 0; tune < sets; ++tune)
+        for (int test = 0; test < sets; ++test) {
+          if (test == tune) continue;
+          const double t = chosen_threshold(scored(datasets, results, tune, m, selects(row)));
+          const std::vector<Scored> s = scored(datasets, results, test, m, selects(row));
+          const Kept plain = keep(s, -INFINITY), gated = keep(s, t);
+          md << "| " << label << " | " << m.name << " | " << datasets[tune].name << " | "
+             << fixed(t, 3) << " | " << datasets[test].name << " | " << fixed(auc(s), 3) << " | "
+             << fixed(100 * gated.kept, 1) << "% | " << fixed(100 * gated.right_kept, 1)
+             << "% | " << fixed(100 * plain.error_rate, 1) << "% -> "
+             << fixed(100 * gated.error_rate, 1) << "% |\n";
+        }
+  md << "\nGating: " << measures()[0].name << " >= t is the histogram's " << measures()[0].rule
+     << "; " << measures()[1].name << " >= t is " << measures()[1].rule
+     << ". Every candidate threshold is in gating.csv.\n";
+  report.markdown = md.str();
+  return report;
+}
+
+}  // namespace bearnav::bench

@@ -1,0 +1,29 @@
+#!/bin/bash
+# One path, scenario and frontend, two loops, one seed: the paper and confident variants run and
+# write their loop-end errors under the required header; a variant this build cannot configure is
+# reported, not fatal.
+set -eu
+build=$1
+source_dir=$2
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+"$build/bin/bearnav-experiment" robustness --path oval --scenario day --frontend orb \
+  --variant paper,confident,along-path --loops 2 --seeds 1 --out "$out" \
+  --configs "$source_dir/configs/robustness" > "$out/log.txt"
+fail() { echo "FAIL: $*"; cat "$out/log.txt"; exit 1; }
+[ "$(head -1 "$out/robustness.csv")" = "scenario,path,frontend,variant,loop,error_m" ] ||
+  fail "robustness.csv header: $(head -1 "$out/robustness.csv")"
+for variant in profile-only paper confident; do
+  for loop in 0 1 2; do
+    grep -Eq "^day,oval,orb,$variant,$loop,[0-9]+\.[0-9]{3}$" "$out/robustness.csv" ||
+      fail "no loop $loop row for $variant"
+  done
+done
+# Loop 0 is the 1 m start offset of the scenario.
+grep -Eq '^day,oval,orb,paper,0,(0\.9[5-9][0-9]|1\.0[0-4][0-9])$' "$out/robustness.csv" ||
+  fail "loop 0 of paper is not the 1 m start offset"
+[ "$(grep -c '^day,oval,orb,confident,[12],' "$out/robustness-loops.csv")" = 2 ] ||
+  fail "robustness-loops.csv lacks the RMS and max of the two loops"
+grep -q '| day | oval | orb | along-path |' "$out/robustness.md" || fail "along-path missing from the table"
+[ -s "$out/robustness-oval-orb.png" ] || fail "no plot"
+echo "robustness subset: $(grep -c . "$out/robustness.csv") rows"
