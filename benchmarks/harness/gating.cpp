@@ -8,9 +8,12 @@
 namespace bearnav::bench {
 namespace {
 
-// A threshold should give up at most this share of the right estimates of the set it is chosen
-// on: a vote left inconclusive costs a step steered by the profile, a wrong one steers on noise.
+// Two rules choose a threshold on a tuning set. "keep right": the largest that keeps this share
+// of the right estimates. "error below": the smallest candidate under which the estimates kept
+// are at most this often wrong; a vote left inconclusive costs a step steered by the profile,
+// whose error grows with the odometry's, while a wrong one steers the robot on noise.
 constexpr double kRightKept = 0.95;
+constexpr double kMaxKeptError = 0.01;
 
 struct Measure {
   const char* name;
@@ -27,7 +30,7 @@ const std::vector<Measure>& measures() {
        {0.01, 0.02, 0.03, 0.05, 0.075, 0.1, 0.15, 0.2, 0.3}},
       {"runner_up_margin", "max_runner_up_ratio = 1 - t",
        [](const PairResult& r) { return r.support ? 1.0 - double(r.runner_up) / r.support : 0.0; },
-       {0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7}}};
+       {0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9}}};
   return all;
 }
 
@@ -83,7 +86,7 @@ Kept keep(const std::vector<Scored>& s, double threshold) {
 }
 
 // The largest threshold that keeps kRightKept of the right estimates.
-double chosen_threshold(const std::vector<Scored>& s) {
+double keeping_right(const std::vector<Scored>& s, const Measure&) {
   std::vector<double> right;
   for (const Scored& a : s)
     if (a.right) right.push_back(a.value);
@@ -91,6 +94,18 @@ double chosen_threshold(const std::vector<Scored>& s) {
   std::sort(right.begin(), right.end());
   return right[static_cast<size_t>(std::floor((1.0 - kRightKept) * right.size()))];
 }
+
+// The smallest candidate whose kept estimates are wrong at most kMaxKeptError of the time.
+double error_below(const std::vector<Scored>& s, const Measure& m) {
+  for (double t : m.candidates)
+    if (keep(s, t).error_rate <= kMaxKeptError) return t;
+  return NAN;
+}
+
+struct Rule {
+  std::string name;
+  double (*threshold)(const std::vector<Scored>&, const Measure&);
+};
 
 }  // namespace
 
@@ -126,27 +141,38 @@ GatingReport gating_report(const BenchConfig& bench, const std::vector<Dataset>&
   report.csv = csv.str();
   if (sets < 2) return report;
 
+  const std::vector<Rule> rules = {
+      {"keep " + fixed(100 * kRightKept, 0) + "% right", &keeping_right},
+      {"error <= " + fixed(100 * kMaxKeptError, 0) + "%", &error_below}};
   std::ostringstream md;
   md << "## Vote gating: threshold chosen on one set, reported on another\n\n"
-     << "Among the estimates the plain vote calls conclusive: a threshold is the largest that "
-        "keeps " << fixed(100 * kRightKept, 0) << "% of the right estimates of the tuning set; "
-        "AUC, kept and error rates are those of the test set.\n\n"
-     << "| pipeline | measure | tuned on | threshold | tested on | AUC | kept | right kept | "
-        "error among kept: plain -> gated |\n|---|---|---|---:|---|---:|---:|---:|---:|\n";
+     << "Among the estimates the plain vote calls conclusive. Rules, on the tuning set: \"keep "
+     << fixed(100 * kRightKept, 0) << "% right\" is the largest threshold that keeps that share "
+        "of the right estimates; \"error <= " << fixed(100 * kMaxKeptError, 0) << "%\" the "
+        "smallest candidate threshold under which at most that share of the kept estimates is "
+        "wrong. AUC, kept and error rates are those of the test set.\n\n"
+     << "| pipeline | measure | rule | tuned on | threshold | tested on | AUC | kept | right kept "
+        "| error among kept: plain -> gated |\n|---|---|---|---|---:|---|---:|---:|---:|---:|\n";
   for (const auto& [label, row] : rows)
     for (const Measure& m : measures())
-      for (int tune = 0; tune < sets; ++tune)
-        for (int test = 0; test < sets; ++test) {
-          if (test == tune) continue;
-          const double t = chosen_threshold(scored(datasets, results, tune, m, selects(row)));
-          const std::vector<Scored> s = scored(datasets, results, test, m, selects(row));
-          const Kept plain = keep(s, -INFINITY), gated = keep(s, t);
-          md << "| " << label << " | " << m.name << " | " << datasets[tune].name << " | "
-             << fixed(t, 3) << " | " << datasets[test].name << " | " << fixed(auc(s), 3) << " | "
-             << fixed(100 * gated.kept, 1) << "% | " << fixed(100 * gated.right_kept, 1)
-             << "% | " << fixed(100 * plain.error_rate, 1) << "% -> "
-             << fixed(100 * gated.error_rate, 1) << "% |\n";
-        }
+      for (const Rule& rule : rules)
+        for (int tune = 0; tune < sets; ++tune)
+          for (int test = 0; test < sets; ++test) {
+            if (test == tune) continue;
+            const double t = rule.threshold(scored(datasets, results, tune, m, selects(row)), m);
+            md << "| " << label << " | " << m.name << " | " << rule.name << " | "
+               << datasets[tune].name << " | ";
+            if (std::isnan(t)) {
+              md << "none meets it | | | | | |\n";
+              continue;
+            }
+            const std::vector<Scored> s = scored(datasets, results, test, m, selects(row));
+            const Kept plain = keep(s, -INFINITY), gated = keep(s, t);
+            md << fixed(t, 3) << " | " << datasets[test].name << " | " << fixed(auc(s), 3)
+               << " | " << fixed(100 * gated.kept, 1) << "% | " << fixed(100 * gated.right_kept, 1)
+               << "% | " << fixed(100 * plain.error_rate, 1) << "% -> "
+               << fixed(100 * gated.error_rate, 1) << "% |\n";
+          }
   md << "\nGating: " << measures()[0].name << " >= t is the histogram's " << measures()[0].rule
      << "; " << measures()[1].name << " >= t is " << measures()[1].rule
      << ". Every candidate threshold is in gating.csv.\n";

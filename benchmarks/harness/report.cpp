@@ -98,7 +98,7 @@ std::string pairs_csv(const BenchConfig& bench, const std::vector<Dataset>& data
   std::ostringstream out;
   out << "pipeline,dataset,condition,map,view,place,map_session,view_session,shift_px,"
          "estimated_shift_px,error_px,conclusive,support,matches,map_features,view_features,"
-         "detect_ms,describe_ms,match_ms,vote_ms,considered,runner_up\n";
+         "considered,runner_up,detect_ms,describe_ms,match_ms,vote_ms\n";
   for (const PairResult& r : results) {
     const Dataset& d = datasets[r.dataset];
     const ImagePair& pair = d.pairs[r.pair];
@@ -110,8 +110,8 @@ std::string pairs_csv(const BenchConfig& bench, const std::vector<Dataset>& data
         << pair.shift_px << ',' << (r.conclusive ? fixed(r.shift_px, 2) : "") << ','
         << (r.conclusive ? fixed(r.error_px, 2) : "") << ',' << (r.conclusive ? 1 : 0) << ','
         << r.support << ',' << r.matches << ',' << r.map_features << ',' << r.view_features << ','
-        << fixed(r.detect_ms, 3) << ',' << fixed(r.describe_ms, 3) << ',' << fixed(r.match_ms, 3)
-        << ',' << fixed(r.vote_ms, 3) << ',' << r.considered << ',' << r.runner_up << '\n';
+        << r.considered << ',' << r.runner_up << ',' << fixed(r.detect_ms, 3) << ',' << fixed(r.describe_ms, 3) << ',' << fixed(r.match_ms, 3)
+        << ',' << fixed(r.vote_ms, 3) << '\n';
   }
   return out.str();
 }

@@ -134,7 +134,10 @@ bearnav::Plugin* create(const nlohmann::json& params) {
 
 // Defaults of the original system (20 px bins, inliers within 1.5 bins of the winner, 3 inliers to
 // steer) with its later 100 px vertical limit: camera tilt differs between sessions, and 50 px
-// rejected true matches on the shared seasonal sets.
+// rejected true matches on the shared seasonal sets. The runner-up gate (README, "Confident
+// votes"): on michigan, 0.5 is the loosest ratio whose kept estimates were wrong at most 1% of the
+// time (planetarium, held out: 0.2%, keeping 48%); the support fraction separated right from
+// wrong less well there and adds nothing, so it is off (the paper's method: 0 and 1).
 const bearnav::PluginDescriptor descriptor{
     bearnav::kPluginAbiVersion,
     "histogram",
@@ -149,7 +152,7 @@ const bearnav::PluginDescriptor descriptor{
       "inlier_window_bins": 1.5,  // matches this many bins around the winner are inliers
       "min_support": 3,           // fewer inliers than this is inconclusive
       "min_fraction": 0.0,        // nor is a winner with less than this share of the votes
-      "max_runner_up_ratio": 1.0  // nor one whose runner-up has more than this times its support
+      "max_runner_up_ratio": 0.5  // nor one whose runner-up has more than this times its support
     })",
     &create};
 
