@@ -313,8 +313,17 @@ class Robustness {
               << (options_.out / "robustness.md").string() << std::endl;
   }
 
-  // Per path and frontend: the loop-end error (worst seed) of each scenario and variant.
+  // Per path and frontend: the loop-end error (worst seed) of each scenario and variant, a colour
+  // per scenario and a style per variant. The profile-only runs of scenarios that change only
+  // what the camera sees are the same run; it is drawn once.
   void write_plots() const {
+    const std::vector<cv::Scalar> scenario_colours = {
+        {180, 119, 31}, {14, 127, 255}, {40, 39, 214}, {44, 160, 44}};
+    const std::vector<plot::Style> variant_styles = {plot::Style::Line, plot::Style::LinePoints,
+                                                     plot::Style::Points, plot::Style::Step};
+    auto index_of = [](const std::vector<std::string>& names, const std::string& name) {
+      return static_cast<size_t>(std::find(names.begin(), names.end(), name) - names.begin());
+    };
     for (const std::string& path : options_.paths)
       for (const Frontend& frontend : options_.frontends) {
         std::vector<plot::Series> series;
@@ -322,14 +331,24 @@ class Robustness {
           if (cell.path != path || cell.frontend != frontend.name || !cell.skipped.empty())
             continue;
           plot::Series s;
-          s.label = cell.scenario + ", " + cell.variant;
-          s.style = plot::Style::LinePoints;
           const auto end = worst_of(cell.seeds, &RunErrors::loop_end, options_.loops + 1);
           for (size_t k = 0; k < end.size(); ++k)
             if (std::isfinite(end[k])) {
               s.x.push_back(static_cast<double>(k));
               s.y.push_back(end[k]);
             }
+          if (cell.variant == kProfileOnly) {
+            const bool drawn = std::any_of(series.begin(), series.end(), [&](const plot::Series& o) {
+              return o.label.rfind(kProfileOnly, 0) == 0 && o.y == s.y;
+            });
+            if (drawn) continue;
+            s.label = kProfileOnly + " (" + cell.scenario + ")";
+            s.color = cv::Scalar(128, 128, 128);
+          } else {
+            s.label = cell.scenario + ", " + cell.variant;
+            s.color = scenario_colours[index_of(kScenarios, cell.scenario) % 4];
+            s.style = variant_styles[index_of(kVariants, cell.variant) % 4];
+          }
           series.push_back(std::move(s));
         }
         if (series.empty()) continue;
