@@ -1,5 +1,7 @@
 #include "gating.hpp"
 
+#include "report.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -38,13 +40,6 @@ struct Scored {
   double value;
   bool right;
 };
-
-std::string fixed(double value, int decimals) {
-  if (std::isnan(value)) return "";
-  char text[64];
-  std::snprintf(text, sizeof(text), "%.*f", decimals, value);
-  return text;
-}
 
 // Conclusive estimates (by the plain vote) of the pipelines `p` selects on dataset d.
 template <typename Selects>

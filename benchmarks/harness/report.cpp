@@ -41,13 +41,6 @@ struct Summary {
   double per_pair(double sum) const { return total.pairs ? sum / total.pairs : 0.0; }
 };
 
-std::string fixed(double value, int decimals) {
-  if (std::isnan(value)) return "";
-  char text[64];
-  std::snprintf(text, sizeof(text), "%.*f", decimals, value);
-  return text;
-}
-
 std::string csv_field(const std::string& text) {
   if (text.find_first_of(",\"\n") == std::string::npos) return text;
   std::string quoted = "\"";
@@ -326,6 +319,13 @@ void write_figures(const fs::path& out, const BenchConfig& bench,
 }
 
 }  // namespace
+
+std::string fixed(double value, int decimals) {
+  if (std::isnan(value)) return "";
+  char text[64];
+  std::snprintf(text, sizeof(text), "%.*f", decimals, value);
+  return text;
+}
 
 void write_text(const fs::path& file, const std::string& text) {
   std::ofstream out(file);

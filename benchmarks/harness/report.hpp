@@ -6,6 +6,9 @@
 
 namespace bearnav::bench {
 
+// `value` with `decimals` digits after the point; "" for NaN (an empty cell).
+std::string fixed(double value, int decimals);
+
 // Throws Error naming the file when it cannot be written.
 void write_text(const std::filesystem::path& file, const std::string& text);
 
