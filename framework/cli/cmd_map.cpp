@@ -70,6 +70,14 @@ int map_command(int argc, char** argv) {
             << "features:     " << std::setprecision(1) << s.mean_features << " per map (min "
             << s.min_features << ", max " << s.max_features << ")\n"
             << "profile:      " << s.profile_entries << " entries\n"
+            << "learned:      "
+            << (s.learned_records == 0
+                    ? std::string("nothing (no repeat has learned into this map)")
+                    : std::to_string(s.learned_records) + " records: " +
+                          std::to_string(s.learned_local_maps) + " local maps changed, " +
+                          std::to_string(s.learned_features) + " features added, up to " +
+                          std::to_string(s.learned_generations) + " updates per local map")
+            << "\n"
             << "frontend:     " << m.frontend << " (detector "
             << m.detector.value("name", std::string("?")) << ", descriptor "
             << m.descriptor.value("name", std::string("?")) << ": "

@@ -343,7 +343,7 @@ TEST_F(SimMap, ARepeatWhoseDescriptorParametersDifferIsRefusedNamingTheParameter
 
 TEST_F(SimMap, TheManifestRecordsEveryParameterAndThePluginVersion) {
   const MapManifest& manifest = map_->manifest();
-  EXPECT_EQ(manifest.format_version, 2);
+  EXPECT_EQ(manifest.format_version, kMapFormatVersion);
   EXPECT_EQ(manifest.detector.at("name"), "orb");
   EXPECT_FALSE(manifest.detector.at("version").get<std::string>().empty());
   EXPECT_EQ(manifest.detector.at("params").at("upright"), false);

@@ -52,6 +52,26 @@ enum class RepeatMode {
 BEARNAV_API RepeatMode parse_repeat_mode(const std::string& text);  // throws Error
 BEARNAV_API std::string to_string(RepeatMode mode);
 
+// Maps that learn (off by default): what a repeat sees is folded back into the map it repeats,
+// in learned.bin (maps/FORMAT.md "Version 3"). Each feature of a local map is rated by whether it
+// was an inlier of the confident votes of a visit; features of the best view of a visit that
+// explained nothing are added, shifted into map coordinates by its vote, taking the place of
+// features that kept failing once the local map is full.
+struct LearningSettings {
+  bool enabled = false;
+  // A step is learned from only when its vote is this sure: at least min_support inliers, and
+  // at least min_confidence of the considered matches among them.
+  int min_support = 20;
+  double min_confidence = 0.6;
+  double max_rating = 10.0;     // ratings saturate here, so that an old feature can still fail
+  double replace_below = -3.0;  // a feature rated this low or lower may be replaced
+  // Features a local map may hold, in views' worth of features (the most a view gave).
+  double capacity = 2.0;
+  // Features added per visit, as a fraction of a view's.
+  double max_added = 0.25;
+  MapWriteOptions write;  // from /map/fsync
+};
+
 struct RepeatSettings {
   RepeatMode mode = RepeatMode::ProfileAndVision;
   // rad/s of steering per radian of bearing error, so it does not depend on the image width.
@@ -63,6 +83,7 @@ struct RepeatSettings {
   // Seconds of robot time without progress along the path after which the repeat gives up
   // (a profile that stops the robot, a robot held by an obstacle).
   double stall_timeout = 30.0;
+  LearningSettings learning;
   SafetySettings safety;
 };
 

@@ -15,8 +15,9 @@
 namespace bearnav {
 
 // A taught map is one folder: manifest.json plus profile.bin and local_maps.bin (maps/FORMAT.md).
-// Version 2 records each frontend plugin's version and full parameters; version 1 maps still load.
-inline constexpr int kMapFormatVersion = 2;
+// Version 2 records each frontend plugin's version and full parameters; version 3 adds learned.bin
+// (what repeats learned, maps/FORMAT.md). Versions 1 and 2 still load.
+inline constexpr int kMapFormatVersion = 3;
 inline constexpr int kOldestMapFormatVersion = 1;
 
 // Profile values beyond these are refused when a map loads: no robot this framework drives is
@@ -126,6 +127,7 @@ class BEARNAV_API Map {
   // Whether local_map(index) would return without reading the disk.
   bool in_memory(std::size_t index) const;
   double length() const { return manifest_.path_length; }
+  const std::filesystem::path& directory() const { return directory_; }
 
   // The entry in force at `distance`: the last one at or before it, else the first.
   const ProfileEntry& profile_at(double distance) const;
@@ -160,6 +162,12 @@ struct MapSummary {
   std::size_t max_features = 0;
   double mean_features = 0.0;
   std::uintmax_t bytes_on_disk = 0;
+  // What repeats learned (learned.bin): records committed, local maps they changed, features
+  // those hold that a repeat added, and the most updates any one local map had.
+  std::size_t learned_records = 0;
+  std::size_t learned_local_maps = 0;
+  std::size_t learned_features = 0;
+  std::size_t learned_generations = 0;
 };
 BEARNAV_API MapSummary summarise(const std::filesystem::path& directory);
 

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "bearnav/engine.hpp"
+#include "learning.hpp"
 #include "safe_loop.hpp"
 
 namespace bearnav {
@@ -70,6 +71,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
   detail::ObserverFanout observers(backend, hooks, /*teaching=*/false);
   RepeatResult result;
   TelemetryRecord record;
+  detail::MapLearner learner(map, use_vision ? settings.learning : LearningSettings{}, hooks);
   try {
     detail::wait_for_sensors(robot, clock, safety, use_vision, hooks);
     double age = 0.0;
@@ -127,7 +129,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
         const CameraFrame frame =
             detail::current_frame(robot, safety, &record.camera_age, &record.camera_fresh);
         snapshot.image = frame.image;
-        local_map = map.local_map(record.map_index);
+        local_map = learner.local_map(record.map_index);
         snapshot.local_map = local_map.get();
         // A frame older than camera_timeout shows where the robot was, not where it is.
         if (record.camera_fresh) {
@@ -136,6 +138,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
                                   cv::Size(camera.width, camera.height));
           snapshot.view = &view;
           snapshot.aligned = &aligned;
+          learner.observe(record.map_index, view, aligned);
           record.features = static_cast<int>(view.keypoints.size());
           record.matches = static_cast<int>(aligned.matches.size());
           record.votes = aligned.vote.support;
@@ -165,6 +168,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
     }
     result.duration = clock.elapsed() - run_start;
     result.overruns = clock.overruns();
+    learner.finish();
   } catch (...) {
     observers.stopped(record);
     throw;  // the guard stops the robot while this unwinds

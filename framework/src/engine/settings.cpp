@@ -28,6 +28,20 @@ SafetySettings safety_settings(const Config& config) {
   return settings;
 }
 
+LearningSettings learning_settings(const Config& config) {
+  const Params learning = config.section("/repeat/learning");
+  LearningSettings settings;
+  settings.enabled = learning.boolean("enabled");
+  settings.min_support = learning.integer_in("min_support", 1, 1000000);
+  settings.min_confidence = learning.number_in("min_confidence", 0.0, 1.0);
+  settings.max_rating = learning.positive_number("max_rating");
+  settings.replace_below = learning.number_in("replace_below", -settings.max_rating, 0.0);
+  settings.capacity = learning.number_in("capacity", 1.0, 100.0);
+  settings.max_added = learning.number_in("max_added", 0.0, 100.0);
+  settings.write.fsync = config.section("/map").boolean("fsync");
+  return settings;
+}
+
 }  // namespace
 
 RepeatMode parse_repeat_mode(const std::string& text) {
@@ -68,6 +82,7 @@ RepeatSettings repeat_settings(const Config& config) {
     settings.control_period = repeat.positive_number("control_period");
     settings.vision_only_speed = repeat.positive_number("vision_only_speed");
     settings.stall_timeout = repeat.positive_number("stall_timeout");
+    settings.learning = learning_settings(config);
     settings.safety = safety_settings(config);
     settings.safety.limits = {repeat.non_negative_number("max_linear"),
                               repeat.non_negative_number("max_angular"),

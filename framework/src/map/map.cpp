@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "crc32.hpp"
+#include "learned_records.hpp"
 #include "map_records.hpp"
 
 namespace bearnav {
@@ -321,6 +322,8 @@ Map Map::load(const std::filesystem::path& directory) {
       detail::kLocalMapsMagic,
       [&](detail::ByteReader& reader) { return detail::decode_local_map(reader, descriptor); });
   map.local_maps_ = assemble_local_maps(decoded, descriptor, local_maps_file);
+  for (const auto& [index, learned] : detail::read_learned(directory, contents))
+    detail::apply_learned(map.local_maps_[index], learned);
   map.distances_ = distances_of(map.local_maps_);
   check_increasing(map.distances_, local_maps_file, "local map");
   return map;
@@ -332,6 +335,7 @@ struct Map::Lazy {
   int fd = -1;
   DescriptorInfo descriptor;
   std::vector<RecordSpan> spans;
+  std::map<std::uint32_t, LearnedLocalMap> learned;  // replace the features they name
   LazyOptions options;
 
   std::mutex mutex;
@@ -370,7 +374,10 @@ struct Map::Lazy {
         decode_checked(payload.data(), span, index, file, [&](detail::ByteReader& reader) {
           return detail::decode_local_map(reader, descriptor);
         });
-    return std::make_shared<const LocalMap>(own_local_map(decoded));
+    LocalMap local_map = own_local_map(decoded);
+    if (const auto found = learned.find(std::uint32_t(index)); found != learned.end())
+      detail::apply_learned(local_map, found->second);
+    return std::make_shared<const LocalMap>(std::move(local_map));
   }
 
   // Drops what lies outside the window around `centre`; the caller holds the mutex.
@@ -455,6 +462,7 @@ Map Map::open(const std::filesystem::path& directory, LazyOptions options) {
         std::memcpy(&map.distances_[index], start + detail::kRecordHeaderBytes, sizeof(double));
       });
   check_increasing(map.distances_, lazy->file, "local map");
+  lazy->learned = detail::read_learned(directory, contents);
   lazy->thread = std::thread([raw = lazy.get()] { raw->run(); });
   map.lazy_ = std::move(lazy);
   return map;
@@ -586,6 +594,14 @@ MapSummary summarise(const std::filesystem::path& directory) {
     total += n;
   }
   if (!map.local_maps().empty()) summary.mean_features = double(total) / map.local_maps().size();
+  const detail::ManifestContents contents = detail::read_manifest(directory);
+  if (contents.learned) summary.learned_records = contents.learned->records;
+  for (const auto& [index, learned] : detail::read_learned(directory, contents)) {
+    ++summary.learned_local_maps;
+    summary.learned_generations = std::max<std::size_t>(summary.learned_generations, learned.generation);
+    for (const FeatureOrigin origin : learned.origins)
+      summary.learned_features += origin == FeatureOrigin::Learned ? 1 : 0;
+  }
   for (const auto& entry : std::filesystem::directory_iterator(directory))
     if (entry.is_regular_file()) summary.bytes_on_disk += entry.file_size();
   return summary;

@@ -337,6 +337,8 @@ ManifestContents read_manifest(const std::filesystem::path& directory) {
   m.path_length = reader.non_negative("/path_length");
   contents.profile = read_committed(reader, kProfileFile);
   contents.local_maps = read_committed(reader, kLocalMapsFile);
+  if (root.contains("files") && root["files"].is_object() && root["files"].contains(kLearnedFile))
+    contents.learned = read_committed(reader, kLearnedFile);
   return contents;
 }
 

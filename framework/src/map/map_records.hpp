@@ -4,6 +4,7 @@
 #include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "bearnav/error.hpp"
@@ -17,8 +18,10 @@ static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "map format I/O assumes
 inline constexpr const char* kManifestFile = "manifest.json";
 inline constexpr const char* kProfileFile = "profile.bin";
 inline constexpr const char* kLocalMapsFile = "local_maps.bin";
+inline constexpr const char* kLearnedFile = "learned.bin";  // format 3, written by a repeat that learns
 inline constexpr const char kProfileMagic[9] = "BNPROFIL";
 inline constexpr const char kLocalMapsMagic[9] = "BNLOCMAP";
+inline constexpr const char kLearnedMagic[9] = "BNLEARND";
 inline constexpr std::size_t kFileHeaderBytes = 16;   // magic[8], u32 version, u32 reserved
 inline constexpr std::size_t kRecordHeaderBytes = 8;  // u32 payload bytes, u32 CRC32 of payload
 
@@ -89,6 +92,7 @@ struct ManifestContents {
   MapManifest manifest;
   CommittedFile profile;
   CommittedFile local_maps;
+  std::optional<CommittedFile> learned;  // absent until a repeat has learned into the map
 };
 
 nlohmann::json manifest_to_json(const ManifestContents& contents);

@@ -1,0 +1,203 @@
+#include "learning.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <numeric>
+#include <sstream>
+#include <unordered_map>
+
+namespace bearnav::detail {
+namespace {
+
+// Matches carry positions, not indices; a feature is found again by its exact position (the
+// matcher copies keypoint coordinates unchanged).
+std::uint64_t position_key(const cv::Point2f& point) {
+  std::uint32_t x = 0, y = 0;
+  std::memcpy(&x, &point.x, 4);
+  std::memcpy(&y, &point.y, 4);
+  return (std::uint64_t(x) << 32) | y;
+}
+
+std::unordered_map<std::uint64_t, std::size_t> index_by_position(const Features& features) {
+  std::unordered_map<std::uint64_t, std::size_t> index;
+  index.reserve(features.keypoints.size());
+  for (std::size_t i = 0; i < features.keypoints.size(); ++i)
+    index.emplace(position_key(features.keypoints[i].pt), i);
+  return index;
+}
+
+}  // namespace
+
+MapLearner::MapLearner(const Map& map, const LearningSettings& settings, const RunHooks& hooks)
+    : map_(map), settings_(settings), hooks_(hooks) {
+  if (!settings_.enabled) return;
+  writer_ = std::make_unique<LearnedMapWriter>(map.directory(), settings_.write);
+  stored_ = read_learned(map.directory());
+}
+
+MapLearner::~MapLearner() = default;
+
+MapLearner::Entry& MapLearner::entry(std::size_t index) {
+  auto found = entries_.find(index);
+  if (found != entries_.end()) return found->second;
+  Entry& e = entries_[index];
+  e.local_map = map_.local_map(index);
+  const std::size_t count = e.local_map->features.keypoints.size();
+  if (const auto stored = stored_.find(std::uint32_t(index));
+      stored != stored_.end() && stored->second.ratings.size() == count) {
+    e.ratings = stored->second.ratings;
+    e.origins = stored->second.origins;
+    e.generation = stored->second.generation;
+  } else {
+    e.ratings.assign(count, 0.f);
+    e.origins.assign(count, FeatureOrigin::Taught);
+  }
+  return e;
+}
+
+std::shared_ptr<const LocalMap> MapLearner::local_map(std::size_t index) {
+  if (!settings_.enabled) return map_.local_map(index);
+  return entry(index).local_map;
+}
+
+void MapLearner::observe(std::size_t index, const Features& view, const AlignResult& aligned) {
+  if (!settings_.enabled) return;
+  if (visit_ && visit_->index != index) close_visit();
+  Entry& e = entry(index);
+  if (!visit_) {
+    visit_.emplace();
+    visit_->index = index;
+    visit_->hit.assign(e.ratings.size(), 0);
+  }
+  view_size_ = std::max(view_size_, view.keypoints.size());
+  const VoteResult& vote = aligned.vote;
+  const bool confident = vote.conclusive && vote.support >= settings_.min_support &&
+                         vote.confidence >= settings_.min_confidence &&
+                         vote.inliers.size() == aligned.matches.size();
+  if (!confident) return;
+  ++visit_->confident_steps;
+  const auto map_index = index_by_position(e.local_map->features);
+  const bool best = vote.support > visit_->best_support;
+  std::unordered_map<std::uint64_t, std::size_t> view_index;
+  if (best) {
+    view_index = index_by_position(view);
+    visit_->best_support = vote.support;
+    visit_->best_shift = vote.shift_px;
+    visit_->best_view.info = view.info;
+    visit_->best_view.keypoints = view.keypoints;
+    visit_->best_view.descriptors = view.descriptors.clone();
+    visit_->best_view_explained.assign(view.keypoints.size(), 0);
+  }
+  for (std::size_t m = 0; m < aligned.matches.size(); ++m) {
+    if (!vote.inliers[m]) continue;
+    if (const auto found = map_index.find(position_key(aligned.matches[m].map_point));
+        found != map_index.end())
+      visit_->hit[found->second] = 1;
+    if (!best) continue;
+    if (const auto found = view_index.find(position_key(aligned.matches[m].view_point));
+        found != view_index.end())
+      visit_->best_view_explained[found->second] = 1;
+  }
+}
+
+void MapLearner::close_visit() {
+  if (!visit_) return;
+  const Visit visit = std::move(*visit_);
+  visit_.reset();
+  if (visit.confident_steps == 0) return;  // nothing here is sure enough to learn from
+  Entry& e = entry(visit.index);
+  const Features& old = e.local_map->features;
+  const float top = float(settings_.max_rating);
+  for (std::size_t k = 0; k < e.ratings.size(); ++k)
+    e.ratings[k] = std::clamp(e.ratings[k] + (visit.hit[k] ? 1.f : -1.f), -top, top);
+
+  // What the best view saw that the local map did not explain, moved to where the local map
+  // would have it (the vote's shift taken off), strongest first.
+  const int width = map_.manifest().camera.width;
+  std::vector<std::size_t> candidates;
+  for (std::size_t j = 0; j < visit.best_view.keypoints.size(); ++j) {
+    const float x = visit.best_view.keypoints[j].pt.x - float(visit.best_shift);
+    if (!visit.best_view_explained[j] && x >= 0.f && (width <= 0 || x < float(width)))
+      candidates.push_back(j);
+  }
+  std::sort(candidates.begin(), candidates.end(), [&](std::size_t a, std::size_t b) {
+    return visit.best_view.keypoints[a].response > visit.best_view.keypoints[b].response;
+  });
+  candidates.resize(std::min<std::size_t>(
+      candidates.size(), std::size_t(settings_.max_added * double(view_size_))));
+  // Failing features, worst first, give way to the candidates; the rest are added while the
+  // local map has room, so that what the taught appearance showed stays for as long as it can.
+  std::vector<std::size_t> failing;
+  for (std::size_t k = 0; k < e.ratings.size(); ++k)
+    if (e.ratings[k] <= float(settings_.replace_below)) failing.push_back(k);
+  std::sort(failing.begin(), failing.end(),
+            [&](std::size_t a, std::size_t b) { return e.ratings[a] < e.ratings[b]; });
+  const std::size_t capacity = std::size_t(settings_.capacity * double(view_size_));
+  const std::size_t replaced = std::min(failing.size(), candidates.size());
+  const std::size_t kept = e.ratings.size() - replaced;
+  const std::size_t added =
+      std::min(candidates.size(), replaced + (capacity > kept + replaced ? capacity - kept - replaced : 0));
+  std::vector<char> drop(e.ratings.size(), 0);
+  for (std::size_t r = 0; r < std::min(replaced, added); ++r) drop[failing[r]] = 1;
+
+  const std::size_t count = e.ratings.size() - std::min(replaced, added) + added;
+  LearnedLocalMap record;
+  record.index = std::uint32_t(visit.index);
+  record.generation = ++e.generation;
+  record.features.info = old.info;
+  record.features.keypoints.reserve(count);
+  record.features.descriptors.create(int(count), old.info.length, old.info.type);
+  record.ratings.reserve(count);
+  record.origins.reserve(count);
+  const auto push = [&](const cv::KeyPoint& keypoint, const cv::Mat& row, float rating,
+                        FeatureOrigin origin) {
+    row.copyTo(record.features.descriptors.row(int(record.features.keypoints.size())));
+    record.features.keypoints.push_back(keypoint);
+    record.ratings.push_back(rating);
+    record.origins.push_back(origin);
+  };
+  for (std::size_t k = 0; k < e.ratings.size(); ++k)
+    if (!drop[k]) push(old.keypoints[k], old.descriptors.row(int(k)), e.ratings[k], e.origins[k]);
+  for (std::size_t c = 0; c < added; ++c) {
+    cv::KeyPoint keypoint = visit.best_view.keypoints[candidates[c]];
+    keypoint.pt.x -= float(visit.best_shift);
+    push(keypoint, visit.best_view.descriptors.row(int(candidates[c])), 0.f,
+         FeatureOrigin::Learned);
+  }
+  stats_.added += added;
+  stats_.replaced += std::min(replaced, added);
+
+  auto local_map = std::make_shared<LocalMap>(*e.local_map);
+  local_map->features = record.features;
+  e.local_map = std::move(local_map);
+  e.ratings = record.ratings;
+  e.origins = record.origins;
+
+  const auto start = std::chrono::steady_clock::now();
+  writer_->append(record);
+  writer_->commit();
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  ++stats_.updates;
+  ++stats_.commits;
+  stats_.commit_ms_total += ms;
+  stats_.commit_ms_max = std::max(stats_.commit_ms_max, ms);
+}
+
+void MapLearner::finish() {
+  if (!settings_.enabled) return;
+  close_visit();
+  if (!hooks_.on_status) return;
+  std::ostringstream line;
+  line.setf(std::ios::fixed);
+  line.precision(2);
+  line << "learning: " << stats_.updates << " local map updates committed to "
+       << map_.directory().string() << " (" << stats_.added << " features added, "
+       << stats_.replaced << " in place of failing ones); commit "
+       << (stats_.commits ? stats_.commit_ms_total / double(stats_.commits) : 0.0)
+       << " ms mean, " << stats_.commit_ms_max << " ms max";
+  hooks_.on_status(line.str());
+}
+
+}  // namespace bearnav::detail

@@ -1,0 +1,73 @@
+#pragma once
+// Maps that learn: the repeat's side of learned.bin (LearningSettings in engine.hpp).
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "bearnav/engine.hpp"
+#include "bearnav/learned_map.hpp"
+
+namespace bearnav::detail {
+
+// Rates and replaces the features of the local maps a repeat visits, and commits each changed
+// local map to the map folder when the robot leaves it. Disabled, it hands out the map's own local
+// maps and writes nothing. The repeat asks it for every local map, so a traversal sees what the
+// earlier ones learned.
+class MapLearner {
+ public:
+  MapLearner(const Map& map, const LearningSettings& settings, const RunHooks& hooks);
+  ~MapLearner();
+  MapLearner(const MapLearner&) = delete;
+  MapLearner& operator=(const MapLearner&) = delete;
+
+  std::shared_ptr<const LocalMap> local_map(std::size_t index);
+  // One step's alignment of `view` against local_map(index).
+  void observe(std::size_t index, const Features& view, const AlignResult& aligned);
+  // Learns from the visit in progress, commits, and reports what was learned through on_status.
+  void finish();
+
+  struct Stats {
+    std::size_t updates = 0;   // learned records written
+    std::size_t added = 0;     // features added
+    std::size_t replaced = 0;  // of those, in place of a failing feature
+    std::size_t commits = 0;
+    double commit_ms_total = 0.0;
+    double commit_ms_max = 0.0;
+  };
+  const Stats& stats() const { return stats_; }
+
+ private:
+  struct Entry {
+    std::shared_ptr<const LocalMap> local_map;
+    std::vector<float> ratings;
+    std::vector<FeatureOrigin> origins;
+    std::uint32_t generation = 0;
+  };
+  // What one pass of the robot through a local map showed.
+  struct Visit {
+    std::size_t index = 0;
+    std::vector<char> hit;  // per feature of the entry: an inlier of a confident vote
+    int confident_steps = 0;
+    int best_support = 0;
+    double best_shift = 0.0;
+    Features best_view;
+    std::vector<char> best_view_explained;  // per feature of best_view: an inlier of its vote
+  };
+
+  Entry& entry(std::size_t index);
+  void close_visit();
+
+  const Map& map_;
+  LearningSettings settings_;
+  RunHooks hooks_;
+  std::unique_ptr<LearnedMapWriter> writer_;
+  std::map<std::uint32_t, LearnedLocalMap> stored_;  // what the map held when the run began
+  std::map<std::size_t, Entry> entries_;
+  std::optional<Visit> visit_;
+  std::size_t view_size_ = 0;  // the most features a view gave
+  Stats stats_;
+};
+
+}  // namespace bearnav::detail
