@@ -32,13 +32,15 @@ const char* const kDefaultConfig = R"json({
   "repeat": {"mode": "profile+vision", "gain": 1.0, "max_correction": 1.0, "traversals": 1,
              "control_period": 0.1, "vision_only_speed": 0.3, "stall_timeout": 30,
              "max_linear": 0, "max_angular": 0, "max_linear_accel": 0, "max_angular_accel": 0,
-             // Maps that learn (engine.hpp LearningSettings): learn from votes with min_support
-             // inliers making min_confidence of the matches; ratings within +-max_rating; features
-             // rated <= replace_below give way to new ones; a local map holds at most `capacity`
-             // views' worth of features and gains at most max_added of a view's per visit.
+             // Maps that learn (engine.hpp LearningSettings): a vote with min_support inliers
+             // making min_confidence of the matches starts the tracked heading error; votes and
+             // matches within agree_px of it agree; the track is dropped after lost_steps without
+             // an agreeing vote; ratings within +-max_rating; features rated <= retire_below
+             // leave; a local map holds at most `capacity` views' worth of features and gains at
+             // most max_added of a view's per visit.
              "learning": {"enabled": false, "min_support": 20, "min_confidence": 0.6,
-                          "max_rating": 10, "replace_below": -3, "capacity": 2.0,
-                          "max_added": 0.25}},
+                          "agree_px": 6, "lost_steps": 40, "max_rating": 10,
+                          "retire_below": -3, "capacity": 2.0, "max_added": 0.25}},
   // Seconds. startup: wait for the first odometry and frame; sensor: odometry older than this
   // stops the robot; camera: an older frame is not aligned; camera_stop: an older frame stops the
   // robot; max_overrun_periods: a step this many control periods late stops a live robot.

@@ -53,18 +53,22 @@ BEARNAV_API RepeatMode parse_repeat_mode(const std::string& text);  // throws Er
 BEARNAV_API std::string to_string(RepeatMode mode);
 
 // Maps that learn (off by default): what a repeat sees is folded back into the map it repeats,
-// in learned.bin (maps/FORMAT.md "Version 3"). Each feature of a local map is rated by whether it
-// was an inlier of the confident votes of a visit; features of the best view of a visit that
-// explained nothing are added, shifted into map coordinates by its vote, taking the place of
-// features that kept failing once the local map is full.
+// in learned.bin (maps/FORMAT.md "Version 3"). The learner tracks the heading error on its own:
+// it takes it from a sure vote, carries it forward by the robot's turn against the taught turn,
+// and corrects it with the votes that agree. Each visit of a local map rates every feature by
+// whether some step matched it at the tracked shift; features that keep failing are retired, and
+// what the best view of the visit saw and the local map did not explain is added, shifted into
+// map coordinates. So moved objects, which vote for a consistent but wrong shift, fade out.
 struct LearningSettings {
   bool enabled = false;
-  // A step is learned from only when its vote is this sure: at least min_support inliers, and
-  // at least min_confidence of the considered matches among them.
+  // A vote this sure starts (or restarts) the tracked heading error: at least min_support
+  // inliers, and at least min_confidence of the considered matches among them.
   int min_support = 20;
   double min_confidence = 0.6;
-  double max_rating = 10.0;     // ratings saturate here, so that an old feature can still fail
-  double replace_below = -3.0;  // a feature rated this low or lower may be replaced
+  double agree_px = 6.0;  // a vote or a match this close to the tracked shift agrees with it
+  int lost_steps = 40;    // steps without an agreeing vote after which the track is dropped
+  double max_rating = 10.0;    // ratings saturate here, so that an old feature can still fail
+  double retire_below = -3.0;  // a feature rated this low leaves the local map
   // Features a local map may hold, in views' worth of features (the most a view gave).
   double capacity = 2.0;
   // Features added per visit, as a fraction of a view's.

@@ -1,13 +1,13 @@
-#include "learning.hpp"
+#include "bearnav/learning.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstring>
-#include <numeric>
 #include <sstream>
 #include <unordered_map>
 
-namespace bearnav::detail {
+namespace bearnav {
 namespace {
 
 // Matches carry positions, not indices; a feature is found again by its exact position (the
@@ -32,6 +32,8 @@ std::unordered_map<std::uint64_t, std::size_t> index_by_position(const Features&
 MapLearner::MapLearner(const Map& map, const LearningSettings& settings, const RunHooks& hooks)
     : map_(map), settings_(settings), hooks_(hooks) {
   if (!settings_.enabled) return;
+  const CameraInfo& camera = map.manifest().camera;
+  px_per_rad_ = camera.horizontal_fov_rad > 0.0 ? camera.width / camera.horizontal_fov_rad : 0.0;
   writer_ = std::make_unique<LearnedMapWriter>(map.directory(), settings_.write);
   stored_ = read_learned(map.directory());
 }
@@ -61,8 +63,34 @@ std::shared_ptr<const LocalMap> MapLearner::local_map(std::size_t index) {
   return entry(index).local_map;
 }
 
-void MapLearner::observe(std::size_t index, const Features& view, const AlignResult& aligned) {
+// A scene shifted right (positive shift) means the robot turned left of the taught heading, so
+// the shift grows with the robot's own turn and shrinks with the turn the taught path makes.
+void MapLearner::follow(const TelemetryRecord& step, const VoteResult& vote) {
+  if (track_) {
+    double travelled = step.distance - track_->distance;
+    if (travelled < 0.0) travelled += map_.length();  // the next traversal began
+    const ProfileEntry& taught = map_.profile_at(track_->distance);
+    const double taught_turn = taught.linear > 0.0 ? travelled * taught.angular / taught.linear : 0.0;
+    const double turn = std::remainder(step.odometry.theta - track_->theta, 2.0 * CV_PI);
+    track_->shift_px += (turn - taught_turn) * px_per_rad_;
+    track_->theta = step.odometry.theta;
+    track_->distance = step.distance;
+    if (vote.conclusive && std::abs(vote.shift_px - track_->shift_px) <= settings_.agree_px) {
+      track_->shift_px = 0.5 * (track_->shift_px + vote.shift_px);
+      track_->since_agreed = 0;
+    } else if (++track_->since_agreed > settings_.lost_steps) {
+      track_.reset();
+    }
+  }
+  const bool sure = vote.conclusive && vote.support >= settings_.min_support &&
+                    vote.confidence >= settings_.min_confidence;
+  if (!track_ && sure) track_ = Track{vote.shift_px, step.odometry.theta, step.distance, 0};
+}
+
+void MapLearner::observe(const TelemetryRecord& step, const Features& view,
+                         const AlignResult& aligned) {
   if (!settings_.enabled) return;
+  const std::size_t index = step.map_index;
   if (visit_ && visit_->index != index) close_visit();
   Entry& e = entry(index);
   if (!visit_) {
@@ -71,49 +99,52 @@ void MapLearner::observe(std::size_t index, const Features& view, const AlignRes
     visit_->hit.assign(e.ratings.size(), 0);
   }
   view_size_ = std::max(view_size_, view.keypoints.size());
-  const VoteResult& vote = aligned.vote;
-  const bool confident = vote.conclusive && vote.support >= settings_.min_support &&
-                         vote.confidence >= settings_.min_confidence &&
-                         vote.inliers.size() == aligned.matches.size();
-  if (!confident) return;
-  ++visit_->confident_steps;
-  const auto map_index = index_by_position(e.local_map->features);
-  const bool best = vote.support > visit_->best_support;
-  std::unordered_map<std::uint64_t, std::size_t> view_index;
-  if (best) {
-    view_index = index_by_position(view);
-    visit_->best_support = vote.support;
-    visit_->best_shift = vote.shift_px;
-    visit_->best_view.info = view.info;
-    visit_->best_view.keypoints = view.keypoints;
-    visit_->best_view.descriptors = view.descriptors.clone();
-    visit_->best_view_explained.assign(view.keypoints.size(), 0);
-  }
+  follow(step, aligned.vote);
+  if (!track_) return;
+  const double shift = track_->shift_px;
+  std::vector<std::size_t> agreeing;
   for (std::size_t m = 0; m < aligned.matches.size(); ++m) {
-    if (!vote.inliers[m]) continue;
+    const cv::Point2f d = aligned.matches[m].view_point - aligned.matches[m].map_point;
+    if (std::abs(d.x - shift) <= settings_.agree_px && std::abs(d.y) <= 2.0 * settings_.agree_px)
+      agreeing.push_back(m);
+  }
+  if (agreeing.size() < std::size_t(settings_.min_support)) return;
+  ++visit_->sure_steps;
+  const auto map_index = index_by_position(e.local_map->features);
+  for (const std::size_t m : agreeing)
     if (const auto found = map_index.find(position_key(aligned.matches[m].map_point));
         found != map_index.end())
       visit_->hit[found->second] = 1;
-    if (!best) continue;
+  if (int(agreeing.size()) <= visit_->best_agreeing) return;
+  visit_->best_agreeing = int(agreeing.size());
+  visit_->best_shift = shift;
+  visit_->best_view.info = view.info;
+  visit_->best_view.keypoints = view.keypoints;
+  visit_->best_view.descriptors = view.descriptors.clone();
+  visit_->best_view_explained.assign(view.keypoints.size(), 0);
+  const auto view_index = index_by_position(view);
+  for (const std::size_t m : agreeing)
     if (const auto found = view_index.find(position_key(aligned.matches[m].view_point));
         found != view_index.end())
       visit_->best_view_explained[found->second] = 1;
-  }
 }
 
 void MapLearner::close_visit() {
   if (!visit_) return;
   const Visit visit = std::move(*visit_);
   visit_.reset();
-  if (visit.confident_steps == 0) return;  // nothing here is sure enough to learn from
+  if (visit.sure_steps == 0) return;  // nothing here is sure enough to learn from
   Entry& e = entry(visit.index);
   const Features& old = e.local_map->features;
   const float top = float(settings_.max_rating);
-  for (std::size_t k = 0; k < e.ratings.size(); ++k)
+  std::vector<std::size_t> kept;
+  for (std::size_t k = 0; k < e.ratings.size(); ++k) {
     e.ratings[k] = std::clamp(e.ratings[k] + (visit.hit[k] ? 1.f : -1.f), -top, top);
+    if (e.ratings[k] > float(settings_.retire_below)) kept.push_back(k);
+  }
 
   // What the best view saw that the local map did not explain, moved to where the local map
-  // would have it (the vote's shift taken off), strongest first.
+  // would have it (the tracked shift taken off), strongest first, while there is room.
   const int width = map_.manifest().camera.width;
   std::vector<std::size_t> candidates;
   for (std::size_t j = 0; j < visit.best_view.keypoints.size(); ++j) {
@@ -124,24 +155,12 @@ void MapLearner::close_visit() {
   std::sort(candidates.begin(), candidates.end(), [&](std::size_t a, std::size_t b) {
     return visit.best_view.keypoints[a].response > visit.best_view.keypoints[b].response;
   });
-  candidates.resize(std::min<std::size_t>(
-      candidates.size(), std::size_t(settings_.max_added * double(view_size_))));
-  // Failing features, worst first, give way to the candidates; the rest are added while the
-  // local map has room, so that what the taught appearance showed stays for as long as it can.
-  std::vector<std::size_t> failing;
-  for (std::size_t k = 0; k < e.ratings.size(); ++k)
-    if (e.ratings[k] <= float(settings_.replace_below)) failing.push_back(k);
-  std::sort(failing.begin(), failing.end(),
-            [&](std::size_t a, std::size_t b) { return e.ratings[a] < e.ratings[b]; });
   const std::size_t capacity = std::size_t(settings_.capacity * double(view_size_));
-  const std::size_t replaced = std::min(failing.size(), candidates.size());
-  const std::size_t kept = e.ratings.size() - replaced;
-  const std::size_t added =
-      std::min(candidates.size(), replaced + (capacity > kept + replaced ? capacity - kept - replaced : 0));
-  std::vector<char> drop(e.ratings.size(), 0);
-  for (std::size_t r = 0; r < std::min(replaced, added); ++r) drop[failing[r]] = 1;
+  const std::size_t room = capacity > kept.size() ? capacity - kept.size() : 0;
+  const std::size_t added = std::min({candidates.size(), room,
+                                      std::size_t(settings_.max_added * double(view_size_))});
 
-  const std::size_t count = e.ratings.size() - std::min(replaced, added) + added;
+  const std::size_t count = kept.size() + added;
   LearnedLocalMap record;
   record.index = std::uint32_t(visit.index);
   record.generation = ++e.generation;
@@ -157,8 +176,8 @@ void MapLearner::close_visit() {
     record.ratings.push_back(rating);
     record.origins.push_back(origin);
   };
-  for (std::size_t k = 0; k < e.ratings.size(); ++k)
-    if (!drop[k]) push(old.keypoints[k], old.descriptors.row(int(k)), e.ratings[k], e.origins[k]);
+  for (const std::size_t k : kept)
+    push(old.keypoints[k], old.descriptors.row(int(k)), e.ratings[k], e.origins[k]);
   for (std::size_t c = 0; c < added; ++c) {
     cv::KeyPoint keypoint = visit.best_view.keypoints[candidates[c]];
     keypoint.pt.x -= float(visit.best_shift);
@@ -166,7 +185,7 @@ void MapLearner::close_visit() {
          FeatureOrigin::Learned);
   }
   stats_.added += added;
-  stats_.replaced += std::min(replaced, added);
+  stats_.retired += e.ratings.size() - kept.size();
 
   auto local_map = std::make_shared<LocalMap>(*e.local_map);
   local_map->features = record.features;
@@ -194,10 +213,10 @@ void MapLearner::finish() {
   line.precision(2);
   line << "learning: " << stats_.updates << " local map updates committed to "
        << map_.directory().string() << " (" << stats_.added << " features added, "
-       << stats_.replaced << " in place of failing ones); commit "
+       << stats_.retired << " that kept failing retired); commit "
        << (stats_.commits ? stats_.commit_ms_total / double(stats_.commits) : 0.0)
        << " ms mean, " << stats_.commit_ms_max << " ms max";
   hooks_.on_status(line.str());
 }
 
-}  // namespace bearnav::detail
+}  // namespace bearnav

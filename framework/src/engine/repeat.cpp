@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "bearnav/engine.hpp"
-#include "learning.hpp"
+#include "bearnav/learning.hpp"
 #include "safe_loop.hpp"
 
 namespace bearnav {
@@ -71,7 +71,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
   detail::ObserverFanout observers(backend, hooks, /*teaching=*/false);
   RepeatResult result;
   TelemetryRecord record;
-  detail::MapLearner learner(map, use_vision ? settings.learning : LearningSettings{}, hooks);
+  MapLearner learner(map, use_vision ? settings.learning : LearningSettings{}, hooks);
   try {
     detail::wait_for_sensors(robot, clock, safety, use_vision, hooks);
     double age = 0.0;
@@ -138,7 +138,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
                                   cv::Size(camera.width, camera.height));
           snapshot.view = &view;
           snapshot.aligned = &aligned;
-          learner.observe(record.map_index, view, aligned);
+          learner.observe(record, view, aligned);
           record.features = static_cast<int>(view.keypoints.size());
           record.matches = static_cast<int>(aligned.matches.size());
           record.votes = aligned.vote.support;

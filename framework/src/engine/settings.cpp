@@ -35,7 +35,9 @@ LearningSettings learning_settings(const Config& config) {
   settings.min_support = learning.integer_in("min_support", 1, 1000000);
   settings.min_confidence = learning.number_in("min_confidence", 0.0, 1.0);
   settings.max_rating = learning.positive_number("max_rating");
-  settings.replace_below = learning.number_in("replace_below", -settings.max_rating, 0.0);
+  settings.agree_px = learning.positive_number("agree_px");
+  settings.lost_steps = learning.integer_in("lost_steps", 1, 1000000);
+  settings.retire_below = learning.number_in("retire_below", -settings.max_rating, 0.0);
   settings.capacity = learning.number_in("capacity", 1.0, 100.0);
   settings.max_added = learning.number_in("max_added", 0.0, 100.0);
   settings.write.fsync = config.section("/map").boolean("fsync");

@@ -7,15 +7,16 @@
 #include <vector>
 
 #include "bearnav/engine.hpp"
+#include "bearnav/export.hpp"
 #include "bearnav/learned_map.hpp"
 
-namespace bearnav::detail {
+namespace bearnav {
 
-// Rates and replaces the features of the local maps a repeat visits, and commits each changed
-// local map to the map folder when the robot leaves it. Disabled, it hands out the map's own local
+// Rates, retires and adds the features of the local maps a repeat visits (LearningSettings), and
+// commits each changed local map to the map folder when the robot leaves it. Disabled, it hands out the map's own local
 // maps and writes nothing. The repeat asks it for every local map, so a traversal sees what the
 // earlier ones learned.
-class MapLearner {
+class BEARNAV_API MapLearner {
  public:
   MapLearner(const Map& map, const LearningSettings& settings, const RunHooks& hooks);
   ~MapLearner();
@@ -23,15 +24,16 @@ class MapLearner {
   MapLearner& operator=(const MapLearner&) = delete;
 
   std::shared_ptr<const LocalMap> local_map(std::size_t index);
-  // One step's alignment of `view` against local_map(index).
-  void observe(std::size_t index, const Features& view, const AlignResult& aligned);
+  // One step's alignment of `view` against local_map(step.map_index); `step` gives the distance
+  // and the odometry heading the tracked heading error is carried forward with.
+  void observe(const TelemetryRecord& step, const Features& view, const AlignResult& aligned);
   // Learns from the visit in progress, commits, and reports what was learned through on_status.
   void finish();
 
   struct Stats {
     std::size_t updates = 0;   // learned records written
-    std::size_t added = 0;     // features added
-    std::size_t replaced = 0;  // of those, in place of a failing feature
+    std::size_t added = 0;    // features added
+    std::size_t retired = 0;  // features that kept failing, taken out
     std::size_t commits = 0;
     double commit_ms_total = 0.0;
     double commit_ms_max = 0.0;
@@ -49,14 +51,22 @@ class MapLearner {
   struct Visit {
     std::size_t index = 0;
     std::vector<char> hit;  // per feature of the entry: an inlier of a confident vote
-    int confident_steps = 0;
-    int best_support = 0;
+    int sure_steps = 0;  // steps with min_support matches at the tracked shift
+    int best_agreeing = 0;
     double best_shift = 0.0;
     Features best_view;
-    std::vector<char> best_view_explained;  // per feature of best_view: an inlier of its vote
+    std::vector<char> best_view_explained;  // per feature of best_view: matched at the shift
+  };
+  // The heading error as a shift in pixels, where the robot's heading was, and how far along.
+  struct Track {
+    double shift_px = 0.0;
+    double theta = 0.0;
+    double distance = 0.0;
+    int since_agreed = 0;  // steps since a vote agreed with it
   };
 
   Entry& entry(std::size_t index);
+  void follow(const TelemetryRecord& step, const VoteResult& vote);
   void close_visit();
 
   const Map& map_;
@@ -66,8 +76,10 @@ class MapLearner {
   std::map<std::uint32_t, LearnedLocalMap> stored_;  // what the map held when the run began
   std::map<std::size_t, Entry> entries_;
   std::optional<Visit> visit_;
+  std::optional<Track> track_;
+  double px_per_rad_ = 0.0;
   std::size_t view_size_ = 0;  // the most features a view gave
   Stats stats_;
 };
 
-}  // namespace bearnav::detail
+}  // namespace bearnav
