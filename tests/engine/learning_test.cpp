@@ -1,0 +1,221 @@
+#include <gtest/gtest.h>
+
+#include "bearnav/engine.hpp"
+#include "bearnav/evaluation.hpp"
+#include "bearnav/file_io.hpp"
+#include "bearnav/learned_map.hpp"
+#include "bearnav/learning.hpp"
+#include "bearnav/random.hpp"
+#include "test_support.hpp"
+
+namespace bearnav {
+namespace {
+
+namespace fs = std::filesystem;
+
+Features random_features(int count, std::uint64_t seed) {
+  SplitMix64 random(seed);
+  Features f;
+  f.info = {cv::NORM_HAMMING, CV_8U, 32};
+  for (int i = 0; i < count; ++i)
+    f.keypoints.emplace_back(cv::Point2f(float(40 + random.next() % 240), float(random.next() % 240)),
+                             7.f, 0.f, float(1 + random.next() % 1000));
+  f.descriptors.create(count, 32, CV_8U);
+  for (std::size_t i = 0; i < f.descriptors.total(); ++i)
+    f.descriptors.data[i] = static_cast<unsigned char>(random.next());
+  return f;
+}
+
+// Two local maps of 40 features on a straight path.
+Map write_map(const fs::path& dir) {
+  MapManifest manifest;
+  manifest.frontend = "test";
+  manifest.descriptor_info = {cv::NORM_HAMMING, CV_8U, 32};
+  manifest.camera = {320, 240, 0.78};
+  MapWriter writer(dir, manifest, {/*fsync=*/false});
+  writer.add_profile_entry({0.0, 0.2, 0.0});
+  for (int i = 0; i < 2; ++i) {
+    LocalMap local_map;
+    local_map.distance = 1.0 * i;
+    local_map.features = random_features(40, 7 + i);
+    writer.add_local_map(local_map);
+  }
+  writer.finish(2.0);
+  return Map::load(dir);
+}
+
+LearningSettings learning() {
+  LearningSettings settings;
+  settings.enabled = true;
+  settings.min_support = 5;
+  settings.min_confidence = 0.5;
+  settings.write.fsync = false;
+  return settings;
+}
+
+// A view of local map 0 from a robot turned so that the scene moved 10 px right: its first 28
+// features are seen again, 12 new ones are seen instead of the other 12, and 4 of those are
+// matched wrongly to taught features (at another shift). `confidence` is what the vote reports.
+struct Sight {
+  Features view;
+  AlignResult aligned;
+};
+Sight sight_of(const LocalMap& taught, double confidence) {
+  constexpr float kShift = 10.f;
+  Sight s;
+  const Features fresh = random_features(12, 99);
+  s.view.info = taught.features.info;
+  s.view.descriptors.create(40, 32, CV_8U);
+  for (int i = 0; i < 40; ++i) {
+    const bool seen = i < 28;
+    cv::KeyPoint keypoint = seen ? taught.features.keypoints[i] : fresh.keypoints[i - 28];
+    if (seen) keypoint.pt.x += kShift;
+    s.view.keypoints.push_back(keypoint);
+    (seen ? taught.features.descriptors.row(i) : fresh.descriptors.row(i - 28))
+        .copyTo(s.view.descriptors.row(i));
+  }
+  for (int i = 0; i < 28; ++i)
+    s.aligned.matches.push_back({taught.features.keypoints[i].pt, s.view.keypoints[i].pt, 3.f});
+  for (int i = 0; i < 4; ++i)
+    s.aligned.matches.push_back(
+        {taught.features.keypoints[30 + i].pt, s.view.keypoints[28 + i].pt + cv::Point2f(0, 0), 90.f});
+  VoteResult& vote = s.aligned.vote;
+  vote.conclusive = true;
+  vote.shift_px = kShift;
+  vote.support = 28;
+  vote.confidence = confidence;
+  vote.inliers.assign(32, false);
+  for (int i = 0; i < 28; ++i) vote.inliers[i] = true;
+  return s;
+}
+
+TelemetryRecord step_at(std::size_t index, double distance) {
+  TelemetryRecord step;
+  step.map_index = index;
+  step.distance = distance;
+  return step;
+}
+
+// One pass through local map 0, closed by the first step at local map 1.
+void visit(MapLearner& learner, const Sight& sight, double distance) {
+  learner.observe(step_at(0, distance), sight.view, sight.aligned);
+  learner.observe(step_at(1, distance + 0.6), Features{}, AlignResult{});
+}
+
+TEST(MapLearner, RatesFeaturesAndAddsWhatTheViewSawShiftedIntoTheMap) {
+  test::TempDir temp;
+  const Map map = write_map(temp.path() / "map");
+  const LocalMap taught = *map.local_map(0);
+  const Sight sight = sight_of(taught, 0.9);
+  MapLearner learner(map, learning(), {});
+  visit(learner, sight, 0.0);
+
+  const auto learned = read_learned(map.directory());
+  ASSERT_EQ(learned.count(0), 1u);
+  const LearnedLocalMap& record = learned.at(0);
+  EXPECT_EQ(record.generation, 1u);
+  // The 40 taught features, then at most a quarter of a view's worth of new ones.
+  ASSERT_EQ(record.features.keypoints.size(), 50u);
+  for (int i = 0; i < 40; ++i) {
+    EXPECT_EQ(record.origins[i], FeatureOrigin::Taught);
+    EXPECT_EQ(record.ratings[i], i < 28 ? 1.f : -1.f) << "feature " << i;
+  }
+  for (int i = 40; i < 50; ++i) {
+    EXPECT_EQ(record.origins[i], FeatureOrigin::Learned);
+    EXPECT_EQ(record.ratings[i], 0.f);
+    // Where the taught image would have it: the view's position less the shift.
+    bool found = false;
+    for (int j = 28; j < 40; ++j)
+      found |= record.features.keypoints[i].pt == sight.view.keypoints[j].pt - cv::Point2f(10, 0);
+    EXPECT_TRUE(found) << "learned feature " << i << " is not a shifted view feature";
+  }
+  // The strongest of the unexplained view features came first.
+  EXPECT_GE(record.features.keypoints[40].response, record.features.keypoints[49].response);
+  // The repeat's next traversal sees what was learned.
+  EXPECT_EQ(learner.local_map(0)->features.keypoints.size(), 50u);
+  EXPECT_EQ(Map::load(map.directory()).local_map(0)->features.keypoints.size(), 50u);
+}
+
+TEST(MapLearner, FeaturesThatKeepFailingAreRetired) {
+  test::TempDir temp;
+  const Map map = write_map(temp.path() / "map");
+  const Sight sight = sight_of(*map.local_map(0), 0.9);
+  {
+    MapLearner learner(map, learning(), {});
+    for (int pass = 0; pass < 2; ++pass) visit(learner, sight, 2.0 * pass);
+    learner.finish();
+  }
+  // A later run goes on from the ratings the map holds.
+  const Map reloaded = Map::load(map.directory());
+  MapLearner learner(reloaded, learning(), {});
+  visit(learner, sight, 0.0);
+  const LearnedLocalMap record = read_learned(map.directory()).at(0);
+  EXPECT_EQ(record.generation, 3u);
+  int taught = 0;
+  for (std::size_t i = 0; i < record.origins.size(); ++i)
+    if (record.origins[i] == FeatureOrigin::Taught) {
+      ++taught;
+      EXPECT_EQ(record.ratings[i], 3.f);
+    }
+  EXPECT_EQ(taught, 28) << "the 12 taught features no view showed again are gone after 3 visits";
+  const std::size_t count = learner.local_map(0)->features.keypoints.size();
+  EXPECT_EQ(count, record.features.keypoints.size());
+  EXPECT_LE(count, 80u) << "more than `capacity` views' worth of features";
+}
+
+TEST(MapLearner, LearnsNothingFromVotesThatAreNotSure) {
+  test::TempDir temp;
+  const Map map = write_map(temp.path() / "map");
+  const Sight sight = sight_of(*map.local_map(0), 0.3);  // below min_confidence
+  MapLearner learner(map, learning(), {});
+  visit(learner, sight, 0.0);
+  learner.finish();
+  EXPECT_TRUE(read_learned(map.directory()).empty());
+  EXPECT_EQ(learner.local_map(0)->features.keypoints.size(), 40u);
+}
+
+TEST(MapLearner, DisabledItHandsOutTheMapAndWritesNothing) {
+  test::TempDir temp;
+  const Map map = write_map(temp.path() / "map");
+  MapLearner learner(map, LearningSettings{}, {});
+  visit(learner, sight_of(*map.local_map(0), 0.9), 0.0);
+  learner.finish();
+  EXPECT_EQ(learner.local_map(0).get(), map.local_map(0).get());
+  EXPECT_FALSE(fs::exists(map.directory() / "learned.bin"));
+}
+
+// The sim: a map taught by day is repeated from 1 m at night with the plain vote, which loses the
+// path. The same map, after two loops at dusk with learning on, keeps the robot on the path at
+// night (loop ends below 0.2 m), in this run and the next.
+TEST(MapLearning, AMapThatLearnedAtDuskKeepsWorkingAtNight) {
+  test::TempDir temp;
+  const Config teach = Config::load(test::source_dir() / "configs/sim-oval.json");
+  const PluginRegistry& registry = test::build_registry();
+  const fs::path day = temp.path() / "day";
+  teach_from_config(teach, registry, day);
+  const fs::path learned = temp.path() / "learned";
+  fs::copy(day, learned);
+
+  const auto run = [&](const char* config_file, const fs::path& dir, bool learn, int votes) {
+    nlohmann::json overlay = {{"repeat", {{"learning", {{"enabled", learn}}}}},
+                              {"voting", {{"name", "histogram"}, {"params", {{"min_support", votes}}}}}};
+    nlohmann::json user = read_json_file(test::source_dir() / config_file, "config", true);
+    user.merge_patch(overlay);
+    const Config config = Config::from_json(user, config_file);
+    RepeatSettings settings = repeat_settings(config);
+    settings.traversals = 2;
+    const Map map = Map::open(dir);
+    return repeat_and_evaluate(config, registry, map, settings).loop_errors;
+  };
+  const auto night_on_day_map = run("configs/sim-oval-night-learning.json", day, false, 3);
+  run("configs/sim-oval-dusk-learning.json", learned, true, 3);
+  const auto night_on_learned = run("configs/sim-oval-night-learning.json", learned, false, 3);
+  ASSERT_EQ(night_on_learned.size(), 3u);
+  EXPECT_GT(night_on_day_map.back().total(), 1.0) << "the plain vote kept the path at night";
+  EXPECT_LT(night_on_learned[1].total(), 0.5);
+  EXPECT_LT(night_on_learned[2].total(), 0.2);
+  EXPECT_GT(summarise(learned).learned_records, 0u);
+}
+
+}  // namespace
+}  // namespace bearnav
