@@ -5,7 +5,7 @@
 #include "bearnav/file_io.hpp"
 #include "bearnav/learned_map.hpp"
 #include "bearnav/learning.hpp"
-#include "bearnav/random.hpp"
+#include "random_features.hpp"
 #include "test_support.hpp"
 
 namespace bearnav {
@@ -13,18 +13,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-Features random_features(int count, std::uint64_t seed) {
-  SplitMix64 random(seed);
-  Features f;
-  f.info = {cv::NORM_HAMMING, CV_8U, 32};
-  for (int i = 0; i < count; ++i)
-    f.keypoints.emplace_back(cv::Point2f(float(40 + random.next() % 240), float(random.next() % 240)),
-                             7.f, 0.f, float(1 + random.next() % 1000));
-  f.descriptors.create(count, 32, CV_8U);
-  for (std::size_t i = 0; i < f.descriptors.total(); ++i)
-    f.descriptors.data[i] = static_cast<unsigned char>(random.next());
-  return f;
-}
 
 // Two local maps of 40 features on a straight path.
 Map write_map(const fs::path& dir) {
@@ -37,7 +25,7 @@ Map write_map(const fs::path& dir) {
   for (int i = 0; i < 2; ++i) {
     LocalMap local_map;
     local_map.distance = 1.0 * i;
-    local_map.features = random_features(40, 7 + i);
+    local_map.features = test::random_features(40, 7 + i, 40, 240);
     writer.add_local_map(local_map);
   }
   writer.finish(2.0);
@@ -63,7 +51,7 @@ struct Sight {
 Sight sight_of(const LocalMap& taught, double confidence) {
   constexpr float kShift = 10.f;
   Sight s;
-  const Features fresh = random_features(12, 99);
+  const Features fresh = test::random_features(12, 99, 40, 240);
   s.view.info = taught.features.info;
   s.view.descriptors.create(40, 32, CV_8U);
   for (int i = 0; i < 40; ++i) {

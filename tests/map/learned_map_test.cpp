@@ -10,7 +10,7 @@
 
 #include "bearnav/learned_map.hpp"
 #include "bearnav/map.hpp"
-#include "bearnav/random.hpp"
+#include "random_features.hpp"
 #include "test_support.hpp"
 
 namespace bearnav {
@@ -20,18 +20,6 @@ namespace fs = std::filesystem;
 
 constexpr int kLocalMaps = 4;
 
-Features random_features(int count, std::uint64_t seed) {
-  SplitMix64 random(seed);
-  Features f;
-  f.info = {cv::NORM_HAMMING, CV_8U, 32};
-  for (int i = 0; i < count; ++i)
-    f.keypoints.emplace_back(cv::Point2f(float(random.next() % 320), float(random.next() % 240)),
-                             7.f, 0.f, float(random.next() % 1000));
-  f.descriptors.create(count, 32, CV_8U);
-  for (std::size_t i = 0; i < f.descriptors.total(); ++i)
-    f.descriptors.data[i] = static_cast<unsigned char>(random.next());
-  return f;
-}
 
 // A map of kLocalMaps local maps of 20 features each, as a teach leaves it.
 void write_map(const fs::path& dir) {
@@ -46,7 +34,7 @@ void write_map(const fs::path& dir) {
   for (int i = 0; i < kLocalMaps; ++i) {
     LocalMap local_map;
     local_map.distance = 0.5 * i;
-    local_map.features = random_features(20, 1000 + i);
+    local_map.features = test::random_features(20, 1000 + i);
     writer.add_local_map(local_map);
   }
   writer.finish(0.5 * kLocalMaps);
@@ -59,7 +47,7 @@ LearnedLocalMap numbered_record(std::size_t sequence) {
   record.index = std::uint32_t(sequence % kLocalMaps);
   record.generation = std::uint32_t(sequence);
   const int count = 5 + int(sequence % 40);
-  record.features = random_features(count, sequence);
+  record.features = test::random_features(count, sequence);
   record.ratings.assign(count, float(sequence) * 0.5f);
   record.origins.assign(count, FeatureOrigin::Learned);
   return record;

@@ -48,13 +48,7 @@ LearnedLocalMap decode_learned(detail::ByteReader& in, const DescriptorInfo& exp
                 ", but the map has " + std::to_string(local_maps) + " local maps");
   record.generation = in.get<std::uint32_t>("generation");
   const auto count = in.get<std::uint32_t>("feature_count");
-  const auto type = in.get<std::int32_t>("descriptor_type");
-  const auto length = in.get<std::int32_t>("descriptor_length");
-  if (type != expected.type || length != expected.length)
-    throw Error(in.where() + ": field descriptor_type/descriptor_length: " +
-                descriptor_type_name(type) + " x " + std::to_string(length) +
-                ", but the manifest declares " + descriptor_type_name(expected.type) + " x " +
-                std::to_string(expected.length));
+  const auto [type, length] = detail::read_descriptor_kind(in, expected);
   Features& f = record.features;
   f.info = expected;
   const unsigned char* keypoints = in.take(std::size_t(count) * kKeypointBytes, "keypoints");

@@ -233,6 +233,17 @@ std::string encode_local_map(const LocalMap& local_map, const DescriptorInfo& de
   return payload;
 }
 
+std::pair<int, int> read_descriptor_kind(ByteReader& in, const DescriptorInfo& expected) {
+  const auto type = in.get<std::int32_t>("descriptor_type");
+  const auto length = in.get<std::int32_t>("descriptor_length");
+  if (type != expected.type || length != expected.length)
+    throw Error(in.where() + ": field descriptor_type/descriptor_length: " +
+                descriptor_type_name(type) + " x " + std::to_string(length) +
+                ", but the manifest declares " + descriptor_type_name(expected.type) + " x " +
+                std::to_string(expected.length));
+  return {type, length};
+}
+
 DecodedLocalMap decode_local_map(ByteReader& in, const DescriptorInfo& expected) {
   DecodedLocalMap decoded;
   LocalMap& local_map = decoded.local_map;
@@ -242,13 +253,7 @@ DecodedLocalMap decode_local_map(ByteReader& in, const DescriptorInfo& expected)
   const auto count = in.get<std::uint32_t>("keypoint_count");
   const Pose2D ground_truth = get_pose(in, "ground_truth");
   if (flags & kHasGroundTruth) local_map.ground_truth = ground_truth;
-  const auto type = in.get<std::int32_t>("descriptor_type");
-  const auto length = in.get<std::int32_t>("descriptor_length");
-  if (type != expected.type || length != expected.length)
-    throw Error(in.where() + ": field descriptor_type/descriptor_length: " +
-                descriptor_type_name(type) + " x " + std::to_string(length) +
-                ", but the manifest declares " + descriptor_type_name(expected.type) + " x " +
-                std::to_string(expected.length));
+  const auto [type, length] = read_descriptor_kind(in, expected);
   decoded.thumbnail_width = in.get<std::uint16_t>("thumbnail_width");
   decoded.thumbnail_height = in.get<std::uint16_t>("thumbnail_height");
 

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "bearnav/error.hpp"
 #include "bearnav/map.hpp"
@@ -81,6 +82,8 @@ struct DecodedLocalMap {
   int thumbnail_height = 0;
 };
 DecodedLocalMap decode_local_map(ByteReader& reader, const DescriptorInfo& expected);
+// A record's descriptor type and length, which must be the manifest's; otherwise an Error.
+std::pair<int, int> read_descriptor_kind(ByteReader& reader, const DescriptorInfo& expected);
 
 // How much of a data file the manifest has made part of the map.
 struct CommittedFile {
