@@ -172,37 +172,50 @@ TEST(MapLearner, DisabledItHandsOutTheMapAndWritesNothing) {
   EXPECT_FALSE(fs::exists(map.directory() / "learned.bin"));
 }
 
-// The sim: a map taught by day is repeated from 1 m at night with the plain vote, which loses the
-// path. The same map, after two loops at dusk with learning on, keeps the robot on the path at
-// night (loop ends below 0.2 m), in this run and the next.
-TEST(MapLearning, AMapThatLearnedAtDuskKeepsWorkingAtNight) {
+// The sim, with the shipped configs (their noise seed): a map taught by day, repeated from 1 m at
+// night. With the vote that asks for 100 inliers, learning keeps the alignment (no worse than
+// without, within 3 cm, and below 15 cm at the second loop's end). With the plain vote the robot
+// loses the path at night on the day map; after two loops at dusk with learning on, the same map
+// keeps it on the path at night. (Over other seeds, ten loops of learning are needed for that:
+// README "Maps that learn".)
+TEST(MapLearning, LearningKeepsAlignmentAtNightAndADuskLearnedMapKeepsWorking) {
   test::TempDir temp;
   const Config teach = Config::load(test::source_dir() / "configs/sim-oval.json");
   const PluginRegistry& registry = test::build_registry();
   const fs::path day = temp.path() / "day";
   teach_from_config(teach, registry, day);
-  const fs::path learned = temp.path() / "learned";
-  fs::copy(day, learned);
+  const auto copy_of_day = [&](const char* name) {
+    fs::copy(day, temp.path() / name);
+    return temp.path() / name;
+  };
 
   const auto run = [&](const char* config_file, const fs::path& dir, bool learn, int votes) {
-    nlohmann::json overlay = {{"repeat", {{"learning", {{"enabled", learn}}}}},
-                              {"voting", {{"name", "histogram"}, {"params", {{"min_support", votes}}}}}};
     nlohmann::json user = read_json_file(test::source_dir() / config_file, "config", true);
-    user.merge_patch(overlay);
+    user.merge_patch({{"repeat", {{"learning", {{"enabled", learn}}}}},
+                      {"voting", {{"name", "histogram"}, {"params", {{"min_support", votes}}}}}});
     const Config config = Config::from_json(user, config_file);
     RepeatSettings settings = repeat_settings(config);
     settings.traversals = 2;
     const Map map = Map::open(dir);
     return repeat_and_evaluate(config, registry, map, settings).loop_errors;
   };
-  const auto night_on_day_map = run("configs/sim-oval-night-learning.json", day, false, 3);
-  run("configs/sim-oval-dusk-learning.json", learned, true, 3);
-  const auto night_on_learned = run("configs/sim-oval-night-learning.json", learned, false, 3);
-  ASSERT_EQ(night_on_learned.size(), 3u);
-  EXPECT_GT(night_on_day_map.back().total(), 1.0) << "the plain vote kept the path at night";
-  EXPECT_LT(night_on_learned[1].total(), 0.5);
-  EXPECT_LT(night_on_learned[2].total(), 0.2);
-  EXPECT_GT(summarise(learned).learned_records, 0u);
+  const char* night = "configs/sim-oval-night-learning.json";
+  const fs::path night_learned = copy_of_day("night");
+  const auto strict_on = run(night, night_learned, true, 100);
+  const auto strict_off = run(night, day, false, 100);
+  ASSERT_EQ(strict_on.size(), 3u);
+  EXPECT_LE(strict_on[2].total(), strict_off[2].total() + 0.03);
+  EXPECT_LT(strict_on[2].total(), 0.15);
+  EXPECT_GT(summarise(night_learned).learned_records, 0u);
+  EXPECT_EQ(summarise(day).learned_records, 0u) << "a repeat without learning wrote to the map";
+
+  const fs::path dusk_learned = copy_of_day("dusk");
+  const auto plain_on_day_map = run(night, day, false, 3);
+  run("configs/sim-oval-dusk-learning.json", dusk_learned, true, 3);
+  const auto plain_on_learned = run(night, dusk_learned, false, 3);
+  EXPECT_GT(plain_on_day_map.back().total(), 1.0) << "the plain vote kept the path at night";
+  EXPECT_LT(plain_on_learned[1].total(), 0.5);
+  EXPECT_LT(plain_on_learned[2].total(), 0.2);
 }
 
 }  // namespace
