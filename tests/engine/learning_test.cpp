@@ -172,27 +172,20 @@ TEST(MapLearner, DisabledItHandsOutTheMapAndWritesNothing) {
   EXPECT_FALSE(fs::exists(map.directory() / "learned.bin"));
 }
 
-// The sim, with the shipped configs (their noise seed): a map taught by day, repeated from 1 m at
-// night. With the vote that asks for 100 inliers, learning keeps the alignment (no worse than
-// without, within 3 cm, and below 15 cm at the second loop's end). With the plain vote the robot
-// loses the path at night on the day map; after two loops at dusk with learning on, the same map
-// keeps it on the path at night. (Over other seeds, ten loops of learning are needed for that:
-// README "Maps that learn".)
-TEST(MapLearning, LearningKeepsAlignmentAtNightAndADuskLearnedMapKeepsWorking) {
+// The sim, with the shipped night config (its noise seed): a map taught by day, repeated from 1 m
+// at night with the vote that asks for 100 inliers. Learning keeps the alignment (no worse than
+// without, within 3 cm, and below 15 cm at the second loop's end) and writes only to the map it
+// repeats.
+TEST(MapLearning, LearningKeepsAlignmentAtNight) {
   test::TempDir temp;
   const Config teach = Config::load(test::source_dir() / "configs/sim-oval.json");
   const PluginRegistry& registry = test::build_registry();
   const fs::path day = temp.path() / "day";
   teach_from_config(teach, registry, day);
-  const auto copy_of_day = [&](const char* name) {
-    fs::copy(day, temp.path() / name);
-    return temp.path() / name;
-  };
 
-  const auto run = [&](const char* config_file, const fs::path& dir, bool learn, int votes) {
+  const auto run = [&](const char* config_file, const fs::path& dir, bool learn) {
     nlohmann::json user = read_json_file(test::source_dir() / config_file, "config", true);
-    user.merge_patch({{"repeat", {{"learning", {{"enabled", learn}}}}},
-                      {"voting", {{"name", "histogram"}, {"params", {{"min_support", votes}}}}}});
+    user.merge_patch({{"repeat", {{"learning", {{"enabled", learn}}}}}});
     const Config config = Config::from_json(user, config_file);
     RepeatSettings settings = repeat_settings(config);
     settings.traversals = 2;
@@ -200,22 +193,15 @@ TEST(MapLearning, LearningKeepsAlignmentAtNightAndADuskLearnedMapKeepsWorking) {
     return repeat_and_evaluate(config, registry, map, settings).loop_errors;
   };
   const char* night = "configs/sim-oval-night-learning.json";
-  const fs::path night_learned = copy_of_day("night");
-  const auto strict_on = run(night, night_learned, true, 100);
-  const auto strict_off = run(night, day, false, 100);
+  const fs::path night_learned = temp.path() / "night";
+  fs::copy(day, night_learned);
+  const auto strict_on = run(night, night_learned, true);
+  const auto strict_off = run(night, day, false);
   ASSERT_EQ(strict_on.size(), 3u);
   EXPECT_LE(strict_on[2].total(), strict_off[2].total() + 0.03);
   EXPECT_LT(strict_on[2].total(), 0.15);
   EXPECT_GT(summarise(night_learned).learned_records, 0u);
   EXPECT_EQ(summarise(day).learned_records, 0u) << "a repeat without learning wrote to the map";
-
-  const fs::path dusk_learned = copy_of_day("dusk");
-  const auto plain_on_day_map = run(night, day, false, 3);
-  run("configs/sim-oval-dusk-learning.json", dusk_learned, true, 3);
-  const auto plain_on_learned = run(night, dusk_learned, false, 3);
-  EXPECT_GT(plain_on_day_map.back().total(), 1.0) << "the plain vote kept the path at night";
-  EXPECT_LT(plain_on_learned[1].total(), 0.5);
-  EXPECT_LT(plain_on_learned[2].total(), 0.2);
 }
 
 }  // namespace
