@@ -16,7 +16,8 @@ namespace bearnav {
 
 // A taught map is one folder: manifest.json plus profile.bin and local_maps.bin (maps/FORMAT.md).
 // Version 2 records each frontend plugin's version and full parameters; version 3 adds an index
-// of the local map records (local_maps.idx); maps of versions 1 and 2 still load.
+// of the local map records (local_maps.idx) and learned.bin (what repeats learned, maps/FORMAT.md).
+// Maps of versions 1 and 2 still load.
 inline constexpr int kMapFormatVersion = 3;
 inline constexpr int kOldestMapFormatVersion = 1;
 
@@ -130,6 +131,7 @@ class BEARNAV_API Map {
   // Whether local_map(index) would return without reading the disk.
   bool in_memory(std::size_t index) const;
   double length() const { return manifest_.path_length; }
+  const std::filesystem::path& directory() const { return directory_; }
 
   // The entry in force at `distance`: the last one at or before it, else the first.
   const ProfileEntry& profile_at(double distance) const;
@@ -164,6 +166,12 @@ struct MapSummary {
   std::size_t max_features = 0;
   double mean_features = 0.0;
   std::uintmax_t bytes_on_disk = 0;
+  // What repeats learned (learned.bin): records committed, local maps they changed, features
+  // those hold that a repeat added, and the most updates any one local map had.
+  std::size_t learned_records = 0;
+  std::size_t learned_local_maps = 0;
+  std::size_t learned_features = 0;
+  std::size_t learned_generations = 0;
 };
 BEARNAV_API MapSummary summarise(const std::filesystem::path& directory);
 

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "bearnav/error.hpp"
 #include "bearnav/map.hpp"
@@ -19,9 +20,11 @@ inline constexpr const char* kManifestFile = "manifest.json";
 inline constexpr const char* kProfileFile = "profile.bin";
 inline constexpr const char* kLocalMapsFile = "local_maps.bin";
 inline constexpr const char* kIndexFile = "local_maps.idx";
+inline constexpr const char* kLearnedFile = "learned.bin";  // format 3, written by a repeat that learns
 inline constexpr const char kProfileMagic[9] = "BNPROFIL";
 inline constexpr const char kLocalMapsMagic[9] = "BNLOCMAP";
 inline constexpr const char kIndexMagic[9] = "BNMAPIDX";
+inline constexpr const char kLearnedMagic[9] = "BNLEARND";
 inline constexpr std::size_t kFileHeaderBytes = 16;   // magic[8], u32 version, u32 reserved
 inline constexpr std::size_t kRecordHeaderBytes = 8;  // u32 payload bytes, u32 CRC32 of payload
 
@@ -81,6 +84,8 @@ struct DecodedLocalMap {
   int thumbnail_height = 0;
 };
 DecodedLocalMap decode_local_map(ByteReader& reader, const DescriptorInfo& expected);
+// A record's descriptor type and length, which must be the manifest's; otherwise an Error.
+std::pair<int, int> read_descriptor_kind(ByteReader& reader, const DescriptorInfo& expected);
 
 // Where one local map record lies in local_maps.bin and what it starts with (format 3): the
 // index lets a repeat open a map of any length by reading one small file.
@@ -106,6 +111,7 @@ struct ManifestContents {
   CommittedFile profile;
   CommittedFile local_maps;
   std::optional<CommittedFile> index;  // written since format 3
+  std::optional<CommittedFile> learned;  // absent until a repeat has learned into the map
 };
 
 nlohmann::json manifest_to_json(const ManifestContents& contents);
