@@ -18,6 +18,7 @@ const nlohmann::json& bench_defaults() {
     "seed": 1,
     "threads": 0,
     "recorded": true,
+    "common": {},
     "pipelines": [],
     "conditions": []
   })");
@@ -121,7 +122,7 @@ BenchConfig load_bench_config(const fs::path& file) {
   const nlohmann::json user = read_json_file(file, "bench config", /*allow_comments=*/true);
   const std::string origin = file.string();
   try {
-    const Params top(merge_checked(bench_defaults(), user, ""));
+    const Params top(merge_checked(bench_defaults(), user, "", {"common"}));
     BenchConfig bench;
     bench.seed = static_cast<std::uint64_t>(top.integer_in("seed", 0, 1 << 30));
     bench.threads = top.integer_in("threads", 0, 256);
@@ -148,14 +149,19 @@ BenchConfig load_bench_config(const fs::path& file) {
     if (bench.conditions.empty())
       throw ParamError("/recorded", "is false and no conditions are listed; nothing to run");
 
+    // A config fragment under every pipeline's own: the pipeline's keys win, objects merge.
+    const nlohmann::json& common = top.raw("common");
+    if (!common.is_object()) throw ParamError("/common", "expected a bearnav config object");
     const nlohmann::json& pipelines = top.raw("pipelines");
     if (!pipelines.is_array() || pipelines.empty())
       throw ParamError("/pipelines", "expected a non-empty list of pipelines");
     std::set<std::string> labels;
     for (size_t i = 0; i < pipelines.size(); ++i) {
       const std::string pointer = "/pipelines/" + std::to_string(i);
-      const nlohmann::json entry = merge_checked(pipeline_defaults(), pipelines[i], pointer,
-                                                 {"config"});
+      nlohmann::json entry = merge_checked(pipeline_defaults(), pipelines[i], pointer, {"config"});
+      nlohmann::json config = common;
+      config.merge_patch(entry["config"]);
+      entry["config"] = std::move(config);
       std::vector<PipelineRun> runs = expand_pipeline(entry, origin, pointer);
       if (runs.empty())
         runs.push_back(make_run(entry["label"], entry["label"], "", nullptr, entry["config"],
