@@ -48,6 +48,7 @@ struct Options {
   int loops = 0;
   fs::path out;
   std::string path;  // only this path, when set
+  std::string localiser;  // the localiser plugin of the repeats; empty: the config's default
 };
 
 const std::vector<std::string> kExperiments = {"profile", "vision", "combined", "model"};
@@ -64,6 +65,8 @@ bool parse(int argc, char** argv, Options& options) {
       .option("frontend", "NAME", "orb, agast+brief, surf or all", "orb")
       .option("loops", "N", "repeats of the path (the paper's count)", "20")
       .option("path", "NAME", "only this path: oval, lemniscate or square")
+      .option("localiser", "NAME", "the repeats' localiser: odometry (the paper's), visual, or "
+              "{\"name\": ..., \"params\": {...}} (default: the built-in config's)")
       .option("out", "DIR", "output folder", "bearnav-experiments");
   if (!args.parse(argc, argv)) return false;
   for (const std::string& word : args.list("experiments")) {
@@ -79,6 +82,7 @@ bool parse(int argc, char** argv, Options& options) {
   options.loops = args.get_int("loops");
   if (options.loops < 1) throw Error("--loops: expected an integer >= 1");
   options.path = args.get_optional("path").value_or("");
+  options.localiser = args.get_optional("localiser").value_or("");
   options.out = args.get("out");
   const std::string frontend = args.get("frontend");
   for (const Frontend& known : kFrontends)
@@ -114,15 +118,18 @@ Config teach_config(const Frontend& frontend, const std::string& path) {
 // A repeat run: displaced, with its own noise seed, full random wheel slip and more systematic slip
 // than the teach (5 % instead of 2 %), as on another day: the odometry no longer matches the
 // profile, which is what makes the profile alone drift.
-Config repeat_config(const Frontend& frontend, const std::string& path, const Offset& offset) {
-  return Config::from_json(
-      {{"feature", frontend.feature},
+Config repeat_config(const Frontend& frontend, const std::string& path, const Offset& offset,
+                     const std::string& localiser) {
+  nlohmann::json config = {{"feature", frontend.feature},
        {"robot",
         {{"name", "sim"},
          {"params", robot_params(path, {{"noise_seed", 2},
                                         {"odometry", {{"slip", 0.05}}},
-                                        {"start_offset", {{"x", offset.x}, {"y", offset.y}}}})}}}},
-      "experiment repeat (" + path + ")");
+                                        {"start_offset", {{"x", offset.x}, {"y", offset.y}}}})}}}};
+  if (!localiser.empty())
+    config["localiser"] =
+        localiser.front() == '{' ? nlohmann::json::parse(localiser) : nlohmann::json(localiser);
+  return Config::from_json(config, "experiment repeat (" + path + ")");
 }
 
 struct RunKey {
@@ -189,7 +196,7 @@ class Experiments {
   ClosedLoopRecord run(const RunKey& key, const Frontend& frontend, const Offset& offset,
                        RepeatMode mode, int loops) {
     const Map& map = map_for(frontend, key.path);
-    const Config config = repeat_config(frontend, key.path, offset);
+    const Config config = repeat_config(frontend, key.path, offset, options_.localiser);
     RepeatSettings settings = repeat_settings(config);
     settings.mode = mode;
     settings.traversals = loops;

@@ -23,6 +23,10 @@ const char* const kDefaultConfig = R"json({
   // prune_vertical: candidates only within the voting's vertical limit (faster; changes estimates)
   "matching": {"ratio": 1.0, "cross_check": false, "prune_vertical": false},
   "voting": {"name": "histogram", "params": {}},
+  // where along the path the repeat is: which local map to steer by and a distance correction;
+  // "odometry" is the paper's (the odometric distance alone), "visual" also compares the view with
+  // the neighbouring local maps
+  "localiser": {"name": "odometry", "params": {}},
   // the robot backend plugin that teach and repeat drive
   "robot": {"name": "sim", "params": {}},
   // map_spacing: metres between local maps; control_period: s per step; max_duration: s of robot time
@@ -43,7 +47,7 @@ const char* const kDefaultConfig = R"json({
 
 // Places where a plugin may be named by a bare string ("detector": "agast").
 const std::vector<std::string> kPluginSpecPointers = {"/feature/detector", "/feature/descriptor",
-                                                      "/voting", "/robot"};
+                                                      "/voting", "/robot", "/localiser"};
 
 std::string shown(const nlohmann::json& value) {
   std::string text = value.dump();

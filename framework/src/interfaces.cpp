@@ -2,6 +2,7 @@
 // the framework library and are shared by every plugin (dynamic_cast works across objects).
 #include "bearnav/error.hpp"
 #include "bearnav/features.hpp"
+#include "bearnav/localiser.hpp"
 #include "bearnav/observer.hpp"
 #include "bearnav/robot.hpp"
 #include "bearnav/voting.hpp"
@@ -13,6 +14,7 @@ const char* to_string(PluginKind kind) {
     case PluginKind::Feature: return "feature";
     case PluginKind::Voting: return "voting";
     case PluginKind::Robot: return "robot";
+    case PluginKind::Localiser: return "localiser";
   }
   return "unknown";
 }
@@ -21,6 +23,7 @@ Plugin::~Plugin() = default;
 FeatureFrontend::~FeatureFrontend() = default;
 VotingStrategy::~VotingStrategy() = default;
 RobotBackend::~RobotBackend() = default;
+Localiser::~Localiser() = default;
 StepObserver::~StepObserver() = default;
 
 void FeatureFrontend::detect(const cv::Mat&, std::vector<cv::KeyPoint>&) {

@@ -35,7 +35,8 @@ constexpr int kManifestFormat = 1;
 // A plugin whose static constructors take longer than this to load is reported as hanging.
 constexpr int kProbeTimeoutMs = 10000;
 
-const std::vector<PluginKind> kKinds = {PluginKind::Feature, PluginKind::Voting, PluginKind::Robot};
+const std::vector<PluginKind> kKinds = {PluginKind::Feature, PluginKind::Voting, PluginKind::Robot,
+                                        PluginKind::Localiser};
 
 bool looks_like_plugin_file(const fs::path& file) {
   const std::string name = file.filename().string();
@@ -174,7 +175,7 @@ PluginInfo parse_manifest(const nlohmann::json& manifest, const fs::path& file) 
   m.integer_in("manifest_format", kManifestFormat, kManifestFormat);
   PluginInfo info;
   info.name = m.string("name");
-  const std::string kind = m.one_of("kind", {"feature", "voting", "robot"});
+  const std::string kind = m.one_of("kind", {"feature", "voting", "robot", "localiser"});
   for (PluginKind k : kKinds)
     if (kind == to_string(k)) info.kind = k;
   info.version = m.string("version");

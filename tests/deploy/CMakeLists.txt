@@ -1,2 +1,2 @@
-# The bundle of configs/sim-oval.json holds orb, histogram and sim.
-bearnav_add_script_test(NAME deploy.bundle SCRIPT deploy_test.sh PLUGINS orb histogram sim)
+# The bundle of configs/sim-oval.json holds orb, histogram, sim and odometry.
+bearnav_add_script_test(NAME deploy.bundle SCRIPT deploy_test.sh PLUGINS orb histogram sim odometry)

@@ -14,12 +14,14 @@ unset BEARNAV_PLUGIN_PATH
 mv "$work/bundle" "$work/moved"
 bundle="$work/moved"
 
-# exactly the plugins the config names: the orb frontend, histogram voting (the default) and sim
+# exactly the plugins the config names: the orb frontend, histogram voting and the odometry
+# localiser (the defaults) and sim
 "$bundle/bin/bearnav" plugins > "$work/plugins.txt" 2>&1 || { cat "$work/plugins.txt"; fail "plugins"; }
 cat "$work/plugins.txt"
 names=$(awk 'NR > 1 {print $1}' "$work/plugins.txt" | sort | tr '\n' ' ')
-[ "$names" = "histogram orb sim " ] || fail "the bundle lists '$names', not 'histogram orb sim '"
-[ "$(grep -c " $bundle/lib/bearnav/plugins/bearnav_" "$work/plugins.txt")" = 3 ] ||
+[ "$names" = "histogram odometry orb sim " ] ||
+  fail "the bundle lists '$names', not 'histogram odometry orb sim '"
+[ "$(grep -c " $bundle/lib/bearnav/plugins/bearnav_" "$work/plugins.txt")" = 4 ] ||
   fail "the plugins are not the bundle's own"
 ldd "$bundle/bin/bearnav" > "$work/ldd.txt"
 grep -q "libbearnav.so.0 => $bundle/" "$work/ldd.txt" ||

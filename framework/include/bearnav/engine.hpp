@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "bearnav/config.hpp"
+#include "bearnav/localiser.hpp"
 #include "bearnav/map.hpp"
 #include "bearnav/observer.hpp"
 #include "bearnav/pipeline.hpp"
@@ -64,6 +65,10 @@ struct RepeatSettings {
   // (a profile that stops the robot, a robot held by an obstacle).
   double stall_timeout = 30.0;
   SafetySettings safety;
+  // Which local map to steer by and how to correct the replayed distance; repeat_from_config
+  // builds the config's "localiser" when this is unset. Unset in repeat(): the paper's choice,
+  // the local map nearest the odometric distance, uncorrected.
+  std::shared_ptr<Localiser> localiser;
 };
 
 // Reads the "teach", "repeat" and "map" sections; errors name the config file and pointer.
@@ -73,6 +78,9 @@ BEARNAV_API RepeatSettings repeat_settings(const Config& config);
 // The robot backend named by the config's "robot" section.
 BEARNAV_API std::shared_ptr<RobotBackend> make_robot(const Config& config,
                                                      const PluginRegistry& registry);
+// The localiser named by the config's "localiser" section.
+BEARNAV_API std::shared_ptr<Localiser> make_localiser(const Config& config,
+                                                      const PluginRegistry& registry);
 
 // What a new map records about how it was made: the frontend's plugins with their versions and
 // full parameters (the config's merged over the plugins' defaults).

@@ -15,8 +15,12 @@ struct LocalMap;
 struct TelemetryRecord {
   double time = 0.0;      // seconds since the run started, on the robot's clock
   int traversal = 0;      // 0-based loop number
-  double distance = 0.0;  // odometric distance along the path in this traversal
+  // Distance along the path in this traversal: repeat: the odometric distance plus
+  // distance_correction, the distance the profile is replayed at; teach: odometric.
+  double distance = 0.0;
   std::size_t map_index = 0;  // repeat: the local map compared with; teach: local maps so far
+  double distance_correction = 0.0;  // repeat: metres the localiser added to the odometric distance
+  int maps_compared = 0;  // repeat: local maps the localiser aligned the view with
   int features = 0;  // in the current view
   int matches = 0;
   int votes = 0;  // matches that agree with the winning shift

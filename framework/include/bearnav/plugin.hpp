@@ -10,9 +10,9 @@ namespace bearnav {
 // against another value is refused at load time instead of crashing later. Types of other libraries
 // cross the boundary too (cv::Mat, nlohmann::json, std::string), so PluginBuild records their
 // versions as the plugin saw them at compile time.
-inline constexpr int kPluginAbiVersion = 2;
+inline constexpr int kPluginAbiVersion = 3;
 
-enum class PluginKind { Feature, Voting, Robot };
+enum class PluginKind { Feature, Voting, Robot, Localiser };
 BEARNAV_API const char* to_string(PluginKind kind);
 
 // Root of every plugin object, so the host can delete and dynamic_cast what a factory returns.

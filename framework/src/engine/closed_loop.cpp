@@ -41,7 +41,9 @@ RepeatResult repeat_from_config(const Config& config, const PluginRegistry& regi
     map.check_same_frontend(
         describe_map(config, registry, aligner.pipeline(), *robot, teach_settings(config)));
   }
-  return repeat(*robot, aligner, map, settings, hooks);
+  RepeatSettings with_localiser = settings;
+  if (!with_localiser.localiser) with_localiser.localiser = make_localiser(config, registry);
+  return repeat(*robot, aligner, map, with_localiser, hooks);
 }
 
 }  // namespace bearnav

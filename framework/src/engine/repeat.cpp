@@ -72,6 +72,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
   TelemetryRecord record;
   try {
     detail::wait_for_sensors(robot, clock, safety, use_vision, hooks);
+    if (settings.localiser) settings.localiser->reset();
     double age = 0.0;
     const double start_distance = detail::fresh_odometry(robot, safety, &age).distance;
     double traversal_start = 0.0;
@@ -97,7 +98,8 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
       }
       const std::optional<Pose2D> ground_truth =
           robot.locked([](RobotBackend& r) { return r.ground_truth(); });
-      double distance = odometry.distance - start_distance - traversal_start;
+      double distance =
+          odometry.distance - start_distance - traversal_start + record.distance_correction;
       // The overshoot past the end carries over into the next traversal, as in the original.
       while (distance >= length && record.traversal < settings.traversals) {
         result.loops.push_back({record.traversal, now - run_start, odometry.pose, ground_truth});
@@ -107,13 +109,10 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
       }
       if (record.traversal >= settings.traversals) break;
 
-      const ProfileEntry& profile = map.profile_at(distance);
-      record.distance = distance;
       record.odometry = odometry.pose;
       record.ground_truth = ground_truth;
-      record.map_index = use_vision ? map.nearest_local_map(distance) : 0;
-      // An opened map reads the local maps ahead on its own thread, so the step finds them read.
-      if (use_vision) map.prefetch(distance);
+      record.map_index = 0;
+      record.maps_compared = 0;
       record.features = record.matches = record.votes = 0;
       record.conclusive = record.camera_fresh = false;
       record.shift_px = record.bearing_rad = record.correction = 0.0;
@@ -127,13 +126,25 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
         const CameraFrame frame =
             detail::current_frame(robot, safety, &record.camera_age, &record.camera_fresh);
         snapshot.image = frame.image;
+        // A frame older than camera_timeout shows where the robot was, not where it is.
+        if (record.camera_fresh) view = aligner.pipeline().extract(frame.image);
+        const cv::Size image_size(camera.width, camera.height);
+        Localisation at{map.nearest_local_map(distance), 0.0, std::nullopt, 0};
+        if (settings.localiser)
+          at = settings.localiser->localise(
+              {distance - record.distance_correction, &map,
+               record.camera_fresh ? &view : nullptr, &aligner, image_size});
+        distance += at.correction - record.distance_correction;
+        record.distance_correction = at.correction;
+        record.map_index = at.map_index;
+        record.maps_compared = at.maps_compared;
+        // An opened map reads the local maps ahead on its own thread, so the step finds them read.
+        map.prefetch(distance);
         local_map = map.local_map(record.map_index);
         snapshot.local_map = local_map.get();
-        // A frame older than camera_timeout shows where the robot was, not where it is.
         if (record.camera_fresh) {
-          view = aligner.pipeline().extract(frame.image);
-          aligned = aligner.align(snapshot.local_map->features, view,
-                                  cv::Size(camera.width, camera.height));
+          aligned = at.aligned ? std::move(*at.aligned)
+                               : aligner.align(snapshot.local_map->features, view, image_size);
           snapshot.view = &view;
           snapshot.aligned = &aligned;
           record.features = static_cast<int>(view.keypoints.size());
@@ -149,6 +160,8 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
         }
       }
 
+      record.distance = distance;
+      const ProfileEntry& profile = map.profile_at(distance);
       const Velocity wanted =
           settings.mode == RepeatMode::VisionOnly
               ? Velocity{settings.vision_only_speed, record.correction}

@@ -81,6 +81,10 @@ std::shared_ptr<RobotBackend> make_robot(const Config& config, const PluginRegis
   return make_plugin_as<RobotBackend>(config, registry, "/robot", PluginKind::Robot);
 }
 
+std::shared_ptr<Localiser> make_localiser(const Config& config, const PluginRegistry& registry) {
+  return make_plugin_as<Localiser>(config, registry, "/localiser", PluginKind::Localiser);
+}
+
 namespace {
 
 // {"name", "version", "params", "tunable"}: the plugin at `pointer` as it runs, every parameter

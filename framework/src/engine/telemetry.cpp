@@ -35,7 +35,9 @@ nlohmann::json telemetry_json(const TelemetryRecord& r) {
   nlohmann::json line = {
       {"schema", kTelemetrySchema},
       {"time", r.time},           {"traversal", r.traversal},   {"distance", r.distance},
-      {"map_index", r.map_index}, {"features", r.features},     {"matches", r.matches},
+      {"map_index", r.map_index}, {"distance_correction", r.distance_correction},
+      {"maps_compared", r.maps_compared},
+      {"features", r.features},     {"matches", r.matches},
       {"votes", r.votes},         {"conclusive", r.conclusive}, {"shift_px", r.shift_px},
       {"bearing_rad", r.bearing_rad}, {"correction", r.correction},
       {"command", {{"linear", r.command.linear}, {"angular", r.command.angular}}},

@@ -1,0 +1,49 @@
+#pragma once
+#include <cstddef>
+#include <opencv2/core.hpp>
+#include <optional>
+
+#include "bearnav/map.hpp"
+#include "bearnav/pipeline.hpp"
+#include "bearnav/plugin.hpp"
+
+namespace bearnav {
+
+// What a localiser sees at one step of a repeat. Pointers are valid during the call only.
+struct LocaliserInput {
+  // Odometric distance along the path in this traversal, before any correction; it may run a
+  // little below 0 or past the map's length where the last correction moved the traversal's end.
+  double distance = 0.0;
+  const Map* map = nullptr;
+  // The current view's features, or nullptr when this step has no fresh frame (the camera is late
+  // or the repeat does not use vision): the localiser then keeps what it knew.
+  const Features* view = nullptr;
+  const Aligner* aligner = nullptr;  // aligns the view with a local map of the map
+  cv::Size image_size;
+};
+
+// Which local map to steer by and where along the path the robot is.
+struct Localisation {
+  std::size_t map_index = 0;
+  // Metres added to the odometric distance: the repeat replays the profile, picks local maps and
+  // ends traversals at distance + correction.
+  double correction = 0.0;
+  // The view aligned with local map map_index, when the localiser aligned them anyway; the engine
+  // then steers by it instead of aligning the pair again.
+  std::optional<AlignResult> aligned;
+  int maps_compared = 0;  // local maps the view was aligned with in this step
+};
+
+// Decides where along the taught path the robot is, in the manner of a Nav2 plugin: one role,
+// configured once from its parameters, then called once per repeat step. The paper's choice is
+// the local map nearest the odometric distance with no correction (plugin "odometry").
+class BEARNAV_API Localiser : public Plugin {
+ public:
+  ~Localiser() override;
+  // Throws Error when a local map cannot be read.
+  virtual Localisation localise(const LocaliserInput& input) = 0;
+  // Forgets every earlier step: the next localise() belongs to a new repeat.
+  virtual void reset() = 0;
+};
+
+}  // namespace bearnav

@@ -1,0 +1,1 @@
+bearnav_add_plugin(NAME odometry SOURCES odometry_localiser.cpp)

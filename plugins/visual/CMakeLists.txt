@@ -1,0 +1,1 @@
+bearnav_add_plugin(NAME visual SOURCES visual_localiser.cpp)
