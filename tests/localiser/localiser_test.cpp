@@ -1,0 +1,177 @@
+// The localiser plugins: the paper's odometric choice, and the visual localiser, which must find a
+// known along-path offset from the views (the taught ones, then the simulator's in closed loop,
+// checked against its ground truth), move its correction smoothly, and hold it when the views say
+// nothing.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+
+#include "bearnav/engine.hpp"
+#include "bearnav/evaluation.hpp"
+#include "bearnav/localiser.hpp"
+#include "test_support.hpp"
+
+namespace bearnav {
+namespace {
+
+std::shared_ptr<Localiser> make(const std::string& name, const nlohmann::json& params = {}) {
+  return test::build_registry().create_as<Localiser>(
+      name, PluginKind::Localiser, params.is_null() ? nlohmann::json::object() : params);
+}
+
+class Localisers : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    const Config teach = Config::load(test::source_dir() / "configs/sim-oval.json");
+    teach_from_config(teach, test::build_registry(), dir_->path() / "map");
+    map_ = new Map(Map::load(dir_->path() / "map"));
+    const Config repeat = Config::load(test::source_dir() / "configs/sim-oval-repeat.json");
+    aligner_ = new Aligner(make_aligner(repeat, test::build_registry()));
+  }
+  static void TearDownTestSuite() {
+    delete aligner_;
+    delete map_;
+    delete dir_;
+  }
+  // The features taught at local map `index`, as if the robot stood there again.
+  static const Features& view_at(std::size_t index) { return map_->local_maps()[index].features; }
+  static LocaliserInput input(double distance, const Features* view) {
+    const CameraInfo& camera = map_->manifest().camera;
+    return {distance, map_, view, aligner_, cv::Size(camera.width, camera.height)};
+  }
+  static test::TempDir* dir_;
+  static Map* map_;
+  static Aligner* aligner_;
+};
+test::TempDir* Localisers::dir_ = nullptr;
+Map* Localisers::map_ = nullptr;
+Aligner* Localisers::aligner_ = nullptr;
+
+TEST_F(Localisers, KindIsListedAndNamedInMessages) {
+  EXPECT_STREQ(to_string(PluginKind::Localiser), "localiser");
+  EXPECT_EQ(test::build_registry().find("visual", PluginKind::Localiser).kind, PluginKind::Localiser);
+  try {
+    test::build_registry().find("visul", PluginKind::Localiser);
+    FAIL() << "a misspelt localiser was found";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("visual"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(Localisers, OdometryPicksTheNearestLocalMapAndNeverCorrects) {
+  const auto odometry = make("odometry");
+  for (std::size_t i = 0; i < map_->local_map_count(); i += 7) {
+    const double distance = map_->local_maps()[i].distance + 0.04;
+    const Localisation at = odometry->localise(input(distance, &view_at(i)));
+    EXPECT_EQ(at.map_index, map_->nearest_local_map(distance));
+    EXPECT_EQ(at.correction, 0.0);
+    EXPECT_FALSE(at.aligned);
+  }
+}
+
+TEST_F(Localisers, VisualRecoversAKnownOffsetSmoothly) {
+  const double max_rate = 0.2;
+  const auto visual = make("visual", {{"max_rate", max_rate}});
+  // The robot is really at local map i while its odometry says 0.6 m less (it started 0.6 m
+  // ahead of where it thinks): the correction must reach +0.6 m.
+  const double offset = 0.6;
+  double previous = 0.0, previous_distance = 0.0;
+  bool first = true;
+  for (std::size_t i = 4; i + 3 < map_->local_map_count(); ++i) {
+    const double distance = map_->local_maps()[i].distance - offset;
+    const Localisation at = visual->localise(input(distance, &view_at(i)));
+    EXPECT_GE(at.maps_compared, 3);
+    if (!first)
+      EXPECT_LE(std::abs(at.correction - previous), max_rate * (distance - previous_distance) + 1e-9)
+          << "the correction jumped at local map " << i;
+    EXPECT_EQ(at.map_index, map_->nearest_local_map(distance + at.correction));
+    ASSERT_TRUE(at.aligned);
+    previous = at.correction;
+    previous_distance = distance;
+    first = false;
+  }
+  EXPECT_NEAR(previous, offset, 0.1);
+
+  visual->reset();
+  EXPECT_EQ(visual->localise(input(1.0, nullptr)).correction, 0.0);
+}
+
+TEST_F(Localisers, VisualHoldsItsCorrectionWhenTheViewsSayNothing) {
+  const auto visual = make("visual");
+  for (std::size_t i = 4; i < 30; ++i)
+    visual->localise(input(map_->local_maps()[i].distance - 0.4, &view_at(i)));
+  const double learned = visual->localise(input(map_->local_maps()[30].distance - 0.4, nullptr)).correction;
+  EXPECT_GT(learned, 0.2);
+  // No view, then a view without features: nothing to measure, so the odometry carries on with
+  // the last correction (and the learned scale error, negligible over these few centimetres).
+  Features empty;
+  empty.info = view_at(0).info;
+  empty.descriptors = cv::Mat(0, view_at(0).descriptors.cols, view_at(0).descriptors.type());
+  for (int step = 0; step < 5; ++step) {
+    const double distance = map_->local_maps()[30].distance - 0.4 + 0.01 * step;
+    const Localisation at = visual->localise(input(distance, step % 2 ? &empty : nullptr));
+    EXPECT_NEAR(at.correction, learned, 0.01);
+    EXPECT_EQ(at.map_index, map_->nearest_local_map(distance + at.correction));
+  }
+}
+
+TEST_F(Localisers, BadParametersNameTheParameter) {
+  try {
+    make("visual", {{"neighbours", 0}});
+    FAIL() << "neighbours 0 was accepted";
+  } catch (const ParamError& e) {
+    EXPECT_EQ(e.pointer(), "/neighbours");
+  }
+}
+
+// Closed loop on the simulator: the repeat's odometry over-reads the distance by 15 % where the
+// teach's did by 2 % (the sim's scale_error), so the odometric distance runs ahead of the true
+// place by about 13 % of the distance travelled. The true place is the taught distance whose
+// ground-truth pose is nearest the robot's; the visual localiser's correction must follow the true
+// offset within 10 cm, where the odometry localiser's error is the whole offset.
+double true_offset(const Map& map, const TelemetryRecord& r) {
+  double best = std::numeric_limits<double>::infinity(), at = 0.0;
+  for (double s = 0.0; s <= map.length(); s += 0.005) {
+    const Pose2D taught = *taught_pose_at(map, s);
+    const double d = std::hypot(taught.x - r.ground_truth->x, taught.y - r.ground_truth->y);
+    if (d < best) best = d, at = s;
+  }
+  return at - (r.distance - r.distance_correction);
+}
+
+TEST_F(Localisers, VisualFollowsTheTrueOffsetInClosedLoop) {
+  nlohmann::json json = {
+      {"feature", {{"detector", "orb"}}},
+      {"robot", {{"name", "sim"}, {"params", {{"path", "oval"}, {"noise_seed", 3},
+                                              {"odometry", {{"scale_error", 0.15}}}}}}},
+      {"localiser", "visual"}};
+  const Config config = Config::from_json(json, "localiser test");
+  RepeatSettings settings = repeat_settings(config);
+  std::vector<TelemetryRecord> steps;
+  std::atomic<bool> stop{false};
+  RunHooks hooks;
+  hooks.stop = &stop;
+  hooks.on_step = [&](const StepSnapshot& s) {
+    steps.push_back(*s.record);
+    if (s.record->distance > 5.0) stop = true;  // half the oval is enough, and quick
+  };
+  repeat_from_config(config, test::build_registry(), *map_, settings, hooks);
+  ASSERT_GT(steps.size(), 50u);
+  // From 3.5 m on (the offset has grown beyond 0.2 m): every step within 10 cm of the truth.
+  int checked = 0;
+  for (const TelemetryRecord& r : steps) {
+    if (r.distance < 3.5) continue;
+    const double truth = true_offset(*map_, r);
+    EXPECT_LT(truth, -0.2) << "the set-up lost its offset";
+    EXPECT_NEAR(r.distance_correction, truth, 0.1) << "at " << r.distance << " m";
+    EXPECT_GE(r.maps_compared, 3);
+    ++checked;
+  }
+  EXPECT_GT(checked, 10);
+}
+
+}  // namespace
+}  // namespace bearnav
