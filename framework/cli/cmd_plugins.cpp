@@ -62,10 +62,10 @@ int plugins_command(int argc, char** argv) {
     return 0;
   }
 
-  std::cout << std::left << std::setw(14) << "NAME" << std::setw(9) << "KIND" << std::setw(9)
+  std::cout << std::left << std::setw(14) << "NAME" << std::setw(11) << "KIND" << std::setw(9)
             << "VERSION" << "FILE\n";
   for (const auto& plugin : registry.plugins())
-    std::cout << std::setw(14) << plugin.name << std::setw(9) << to_string(plugin.kind)
+    std::cout << std::setw(14) << plugin.name << std::setw(11) << to_string(plugin.kind)
               << std::setw(9) << plugin.version << plugin.file.string() << "\n";
   for (const auto& problem : registry.problems())
     std::cerr << "skipped " << problem.file.string() << ": " << problem.reason << "\n";
