@@ -25,9 +25,7 @@ class Localisers : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new test::TempDir();
-    const Config teach = Config::load(test::source_dir() / "configs/sim-oval.json");
-    teach_from_config(teach, test::build_registry(), dir_->path() / "map");
-    map_ = new Map(Map::load(dir_->path() / "map"));
+    map_ = new Map(test::teach_sim_oval(dir_->path()));
     const Config repeat = Config::load(test::source_dir() / "configs/sim-oval-repeat.json");
     aligner_ = new Aligner(make_aligner(repeat, test::build_registry()));
   }

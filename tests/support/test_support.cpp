@@ -1,5 +1,7 @@
 #include "test_support.hpp"
 
+#include "bearnav/engine.hpp"
+
 #include <array>
 #include <atomic>
 #include <cstdio>
@@ -50,5 +52,11 @@ int run_command(const std::string& command, std::string* output) {
 
 std::filesystem::path bin_dir() { return BEARNAV_BIN_DIR; }
 std::filesystem::path source_dir() { return BEARNAV_SOURCE_DIR; }
+
+Map teach_sim_oval(const std::filesystem::path& dir) {
+  teach_from_config(Config::load(source_dir() / "configs/sim-oval.json"), build_registry(),
+                    dir / "map");
+  return Map::load(dir / "map");
+}
 
 }  // namespace bearnav::test

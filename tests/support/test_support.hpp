@@ -6,6 +6,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+#include "bearnav/map.hpp"
 #include "bearnav/registry.hpp"
 
 namespace bearnav::test {
@@ -36,6 +37,9 @@ int run_command(const std::string& command, std::string* output);
 
 std::filesystem::path bin_dir();
 std::filesystem::path source_dir();
+
+// The oval of configs/sim-oval.json taught on the simulator into dir/map, loaded.
+Map teach_sim_oval(const std::filesystem::path& dir);
 
 }  // namespace bearnav::test
 
