@@ -25,7 +25,7 @@ set(same_version "bearnav (= ${PROJECT_VERSION})")
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_NAME bearnav)
 set(CPACK_COMPONENT_RUNTIME_DESCRIPTION
   "visual teach and repeat navigation: the runtime library and the bearnav command\n"
-  "Plugins (feature frontends, voting, robot backends) come in packages of their own.")
+  "Plugins (feature frontends, voting, localisers, robot backends) come in packages of their own.")
 set(recommended "")
 foreach(name orb histogram sim)
   if(name IN_LIST BEARNAV_PACKAGED_PLUGINS)
