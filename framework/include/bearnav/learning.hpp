@@ -23,6 +23,7 @@ class BEARNAV_API MapLearner {
   MapLearner(const MapLearner&) = delete;
   MapLearner& operator=(const MapLearner&) = delete;
 
+  bool enabled() const { return settings_.enabled; }
   std::shared_ptr<const LocalMap> local_map(std::size_t index);
   // One step's alignment of `view` against local_map(step.map_index); `step` gives the distance
   // and the odometry heading the tracked heading error is carried forward with.

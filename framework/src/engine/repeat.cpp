@@ -3,8 +3,8 @@
 #include <cmath>
 
 #include "bearnav/engine.hpp"
-#include "inconclusive.hpp"
 #include "bearnav/learning.hpp"
+#include "inconclusive.hpp"
 #include "safe_loop.hpp"
 
 namespace bearnav {
@@ -76,6 +76,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
   MapLearner learner(map, use_vision ? settings.learning : LearningSettings{}, hooks);
   try {
     detail::wait_for_sensors(robot, clock, safety, use_vision, hooks);
+    if (settings.localiser) settings.localiser->reset();
     double age = 0.0;
     const double start_distance = detail::fresh_odometry(robot, safety, &age).distance;
     double traversal_start = 0.0;
@@ -101,7 +102,8 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
       }
       const std::optional<Pose2D> ground_truth =
           robot.locked([](RobotBackend& r) { return r.ground_truth(); });
-      double distance = odometry.distance - start_distance - traversal_start;
+      double distance =
+          odometry.distance - start_distance - traversal_start + record.distance_correction;
       // The overshoot past the end carries over into the next traversal, as in the original.
       while (distance >= length && record.traversal < settings.traversals) {
         result.loops.push_back({record.traversal, now - run_start, odometry.pose, ground_truth});
@@ -111,13 +113,10 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
       }
       if (record.traversal >= settings.traversals) break;
 
-      const ProfileEntry& profile = map.profile_at(distance);
-      record.distance = distance;
       record.odometry = odometry.pose;
       record.ground_truth = ground_truth;
-      record.map_index = use_vision ? map.nearest_local_map(distance) : 0;
-      // An opened map reads the local maps ahead on its own thread, so the step finds them read.
-      if (use_vision) map.prefetch(distance);
+      record.map_index = 0;
+      record.maps_compared = 0;
       record.features = record.matches = record.votes = 0;
       record.conclusive = record.camera_fresh = false;
       record.shift_px = record.bearing_rad = record.correction = 0.0;
@@ -131,13 +130,28 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
         const CameraFrame frame =
             detail::current_frame(robot, safety, &record.camera_age, &record.camera_fresh);
         snapshot.image = frame.image;
+        // A frame older than camera_timeout shows where the robot was, not where it is.
+        if (record.camera_fresh) view = aligner.pipeline().extract(frame.image);
+        const cv::Size image_size(camera.width, camera.height);
+        Localisation at{map.nearest_local_map(distance), 0.0, std::nullopt, 0};
+        if (settings.localiser)
+          at = settings.localiser->localise(
+              {distance - record.distance_correction, &map,
+               record.camera_fresh ? &view : nullptr, &aligner, image_size});
+        distance += at.correction - record.distance_correction;
+        record.distance_correction = at.correction;
+        record.distance = distance;  // the learner reads it
+        record.map_index = at.map_index;
+        record.maps_compared = at.maps_compared;
+        // An opened map reads the local maps ahead on its own thread, so the step finds them read.
+        map.prefetch(distance);
         local_map = learner.local_map(record.map_index);
         snapshot.local_map = local_map.get();
-        // A frame older than camera_timeout shows where the robot was, not where it is.
         if (record.camera_fresh) {
-          view = aligner.pipeline().extract(frame.image);
-          aligned = aligner.align(snapshot.local_map->features, view,
-                                  cv::Size(camera.width, camera.height));
+          // The localiser aligned with the map as opened; a learner may hold newer features.
+          aligned = at.aligned && !learner.enabled()
+                        ? std::move(*at.aligned)
+                        : aligner.align(snapshot.local_map->features, view, image_size);
           snapshot.view = &view;
           snapshot.aligned = &aligned;
           learner.observe(record, view, aligned);
@@ -154,6 +168,8 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
         }
       }
 
+      record.distance = distance;
+      const ProfileEntry& profile = map.profile_at(distance);
       const double pace = slowdown.pace(use_vision && !record.conclusive);
       const Velocity wanted =
           settings.mode == RepeatMode::VisionOnly
