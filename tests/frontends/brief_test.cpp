@@ -2,9 +2,9 @@
 
 #include <opencv2/core.hpp>
 
+#include "bearnav/brief_pattern.hpp"
 #include "bearnav/error.hpp"
 #include "bearnav/synthetic.hpp"
-#include "brief_pattern.hpp"
 #include "frontend_test_util.hpp"
 
 namespace bearnav::test {
