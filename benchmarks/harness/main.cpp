@@ -227,13 +227,5 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const bearnav::Error& e) {
-    std::fprintf(stderr, "bearnav bench: error: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bearnav bench: internal error: %s\n", e.what());
-    return 3;
-  }
+  return bearnav::cli::run_command("bearnav bench", [&] { return run(argc, argv); });
 }

@@ -390,13 +390,5 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const bearnav::Error& e) {
-    std::fprintf(stderr, "bearnav train-descriptor: error: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bearnav train-descriptor: internal error: %s\n", e.what());
-    return 3;
-  }
+  return bearnav::cli::run_command("bearnav train-descriptor", [&] { return run(argc, argv); });
 }

@@ -177,4 +177,16 @@ void Args::print_help() const {
   }
 }
 
+int run_command(const std::string& command, const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const Error& e) {
+    std::cerr << command << ": error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << command << ": internal error: " << e.what() << "\n";
+    return 3;
+  }
+}
+
 }  // namespace bearnav::cli

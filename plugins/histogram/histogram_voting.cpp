@@ -81,8 +81,11 @@ class HistogramVoting final : public bearnav::VotingStrategy {
     result.considered = considered;
     result.confidence = static_cast<double>(result.support) / considered;
     result.runner_up_support = runner_up(result.scores, winner);
+    // A ratio of 1 is the paper's vote: the fullest bin wins even where another window of bins
+    // holds more votes than the winner's inlier window.
     result.conclusive = result.support >= min_support_ && result.confidence >= min_fraction_ &&
-                        result.runner_up_support <= max_runner_up_ratio_ * result.support;
+                        (max_runner_up_ratio_ >= 1.0 ||
+                         result.runner_up_support <= max_runner_up_ratio_ * result.support);
     if (result.support > 0) result.shift_px = sum / result.support;
     return result;
   }
@@ -153,6 +156,7 @@ const bearnav::PluginDescriptor descriptor{
       "min_support": 3,           // fewer inliers than this is inconclusive
       "min_fraction": 0.0,        // nor is a winner with less than this share of the votes
       "max_runner_up_ratio": 0.5  // nor one whose runner-up has more than this times its support
+                                  // (1: no runner-up gate)
     })",
     &create};
 

@@ -1,4 +1,5 @@
 #pragma once
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -62,5 +63,10 @@ class BEARNAV_API Args {
 
 // The config named by --config, or the built-in default when the option is absent.
 BEARNAV_API Config config_option(const Args& args);
+
+// Runs a subcommand's body with the exit codes its users script against: the body's own code; 2
+// and one line "COMMAND: error: ..." for an Error (a bad argument, config or dataset); 3 and
+// "COMMAND: internal error: ..." for any other exception.
+BEARNAV_API int run_command(const std::string& command, const std::function<int()>& body);
 
 }  // namespace bearnav::cli
