@@ -9,6 +9,7 @@
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "bearnav/cli_args.hpp"
@@ -220,8 +221,19 @@ class Robustness {
         std::cout << " not run, this build rejects its config: " << cell.skipped << std::endl;
         return cell;
       }
-      const Map& map = map_for(frontend, path);
+      const Map& taught = map_for(frontend, path);
       RepeatSettings settings = repeat_settings(*config);
+      // A repeat that learns writes into its map: each gets a fresh copy, so that no seed or
+      // variant repeats a map another one taught.
+      std::optional<Map> own;
+      if (settings.learning.enabled) {
+        const fs::path copy = taught.directory().string() + "-" + scenario + "-" + variant +
+                              "-seed" + std::to_string(seed);
+        fs::remove_all(copy);
+        fs::copy(taught.directory(), copy, fs::copy_options::recursive);
+        own = Map::load(copy);
+      }
+      const Map& map = own ? *own : taught;
       settings.traversals = options_.loops;
       if (variant == kProfileOnly) settings.mode = RepeatMode::ProfileOnly;
       const ClosedLoopRecord record = repeat_and_evaluate(*config, registry_, map, settings);
