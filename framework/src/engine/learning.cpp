@@ -94,9 +94,11 @@ void MapLearner::observe(const TelemetryRecord& step, const Features& view,
   if (visit_ && visit_->index != index) close_visit();
   Entry& e = entry(index);
   if (!visit_) {
-    visit_.emplace();
-    visit_->index = index;
-    visit_->hit.assign(e.ratings.size(), 0);
+    Visit visit;  // not emplace(): clang 14 deems a nested struct with member initialisers
+                  // not default-constructible inside its enclosing class
+    visit.index = index;
+    visit.hit.assign(e.ratings.size(), 0);
+    visit_ = std::move(visit);
   }
   view_size_ = std::max(view_size_, view.keypoints.size());
   follow(step, aligned.vote);
