@@ -31,20 +31,26 @@ function(bearnav_tests_can_run variable test)
   endif()
 endfunction()
 
-# bearnav_add_test(NAME <name> SOURCES <files...> [LIBRARIES <targets...>] [PLUGINS <names...>])
+# bearnav_add_test(NAME <name> [SERIAL] SOURCES <files...> [LIBRARIES <targets...>] [PLUGINS <names...>])
 # A suite that creates plugins by name depends on them, and is left out when one is not built.
 function(bearnav_add_test)
-  cmake_parse_arguments(ARG "" "NAME" "SOURCES;LIBRARIES;PLUGINS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "NAME" "SOURCES;LIBRARIES;PLUGINS" ${ARGN})
   bearnav_tests_can_run(can_run ${ARG_NAME} ${ARG_PLUGINS})
   if(NOT can_run)
     return()
+  endif()
+  # SERIAL: the test drives a robot over loopback in real time, which a loaded machine (ctest -j2
+  # under the sanitizers) can starve past its sensor and stall timeouts.
+  set(serial)
+  if(ARG_SERIAL)
+    set(serial RUN_SERIAL TRUE)
   endif()
   add_executable(${ARG_NAME} ${ARG_SOURCES})
   foreach(plugin ${ARG_PLUGINS})
     add_dependencies(${ARG_NAME} bearnav_plugin_${plugin})
   endforeach()
   target_link_libraries(${ARG_NAME} PRIVATE bearnav_test_support GTest::gtest_main ${ARG_LIBRARIES})
-  gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ${serial})
 endfunction()
 
 # bearnav_add_script_test(NAME <name> SCRIPT <file.sh> [PLUGINS <names...>]): a bash script run

@@ -10,7 +10,7 @@ if(NOT BEARNAV_ROSMASTER)
 endif()
 add_executable(bearnav_ros1_test_robot test_robot_node.cpp)
 target_link_libraries(bearnav_ros1_test_robot PRIVATE bearnav_test_support PkgConfig::ROSCPP)
-bearnav_add_test(NAME ros1_robot_test SOURCES ros1_robot_test.cpp)
+bearnav_add_test(NAME ros1_robot_test SERIAL SOURCES ros1_robot_test.cpp)
 target_compile_definitions(ros1_robot_test PRIVATE
   BEARNAV_ROSMASTER="${BEARNAV_ROSMASTER}"
   BEARNAV_ROS1_TEST_ROBOT="$<TARGET_FILE:bearnav_ros1_test_robot>")

@@ -41,7 +41,7 @@ if("${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${build_type}}" MATCHES "-fsanitize=")
 endif()
 add_executable(bearnav_ros2_fastdds_robot fastdds_robot.cpp)
 target_link_libraries(bearnav_ros2_fastdds_robot PRIVATE bearnav_test_support fastrtps fastcdr)
-bearnav_add_test(NAME ros2_fastdds_test SOURCES fastdds_interop_test.cpp PLUGINS ros2 orb histogram)
+bearnav_add_test(NAME ros2_fastdds_test SERIAL SOURCES fastdds_interop_test.cpp PLUGINS ros2 orb histogram)
 target_compile_definitions(ros2_fastdds_test PRIVATE
   BEARNAV_FASTDDS_TEST_ROBOT="$<TARGET_FILE:bearnav_ros2_fastdds_robot>")
 add_dependencies(ros2_fastdds_test bearnav_ros2_fastdds_robot bearnav_cli)
