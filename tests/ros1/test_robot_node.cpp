@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
     const ros::Time now = ros::Time::now();
     robot.advance_to(now.toSec());
     const double elapsed = (now - start).toSec();
-    if (!(mode == "silent-odometry" && elapsed > 3.0)) {
+    if (!(mode == "silent-odometry" && elapsed > 2.0)) {
       nav_msgs::Odometry o;
       o.header.stamp = now;
       o.pose.pose.position.x = robot.x();

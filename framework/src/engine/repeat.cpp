@@ -62,7 +62,15 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
     check_camera(map, camera);
     if (map.local_map_count() == 0) throw Error("the map holds no local maps to steer by");
   }
-  const double length = map.length();
+  // A teach that ends with the operator's stop records the robot coasting on past it, and a
+  // repeat coasts a little differently: it ends where the operator stopped, or it could stall
+  // millimetres short of the taught length.
+  double length = map.length();
+  if (!map.profile().empty()) {
+    const ProfileEntry& last = map.profile().back();
+    if (last.linear == 0.0 && last.angular == 0.0 && last.distance > 0.0)
+      length = std::min(length, last.distance);
+  }
   if (!(length > 0.0)) throw Error("the map's path has zero length; nothing to repeat");
   if (settings.traversals < 1) throw Error("repeat: traversals must be at least 1");
 
