@@ -96,11 +96,13 @@ bool parse(int argc, char** argv, Options& options) {
 // the taught pose at the same distance, [k-1]: loop k).
 struct RunErrors {
   std::vector<double> loop_end, rms, max;
+  std::vector<PositionError> loop_end_parts;  // the loop-end errors along and across the path
 };
 
 RunErrors errors_of(const Map& map, const ClosedLoopRecord& record, int loops) {
   RunErrors e;
   for (const PositionError& p : record.loop_errors) e.loop_end.push_back(p.total());
+  e.loop_end_parts = record.loop_errors;
   std::vector<double> squares(loops, 0.0), worst(loops, 0.0);
   std::vector<int> samples(loops, 0);
   for (const TelemetryRecord& step : record.steps) {
@@ -276,7 +278,8 @@ class Robustness {
     std::ofstream seeds_csv(options_.out / "robustness-seeds.csv");
     csv << "scenario,path,frontend,variant,loop,error_m\n";
     loops_csv << "scenario,path,frontend,variant,loop,rms_m,max_m\n";
-    seeds_csv << "scenario,path,frontend,variant,seed,loop,error_m,rms_m,max_m\n";
+    seeds_csv << "scenario,path,frontend,variant,seed,loop,error_m,rms_m,max_m,longitudinal_m,"
+                 "lateral_m\n";
     std::ostringstream md;
     md << "Loop-end position error [m], the worst of " << options_.seeds
        << " noise seeds (loop 0: the start of the repeat); RMS and max: along each loop, against "
@@ -309,7 +312,13 @@ class Robustness {
           seeds_csv << key << s << ',' << k << ','
                     << (k < run.loop_end.size() ? metres(run.loop_end[k]) : "fail") << ','
                     << (k > 0 ? metres(run.rms[k - 1]) : "") << ','
-                    << (k > 0 ? metres(run.max[k - 1]) : "") << '\n';
+                    << (k > 0 ? metres(run.max[k - 1]) : "") << ','
+                    << (k < run.loop_end_parts.size() ? metres(run.loop_end_parts[k].longitudinal)
+                                                      : "fail")
+                    << ','
+                    << (k < run.loop_end_parts.size() ? metres(run.loop_end_parts[k].lateral)
+                                                      : "fail")
+                    << '\n';
       }
       std::ostringstream list;
       for (size_t k = 0; k < ends; ++k) list << (k ? " " : "") << std::setprecision(2) << std::fixed << end[k];

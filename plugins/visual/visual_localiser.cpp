@@ -1,14 +1,26 @@
 // Along-path localisation from the images, beyond the paper: the view is aligned with the local
 // maps around the current estimate, each scored by the support of its vote (the matches that agree
-// on one shift, which falls off as the taught place moves away from the robot's); the best one,
-// refined by a parabola through its neighbours' scores, measures where along the path the robot
-// is. The measurements drive a correction of the odometric distance that moves at a bounded rate
+// on one shift, which falls off as the taught place moves away from the robot's). The best one
+// says near which local map the robot is; where exactly comes from parallax: between two taught
+// local maps a feature moves across the image by an amount that depends on its bearing and depth
+// (outward on both sides as the camera advances), so the view's displacement from the best local
+// map, feature by feature, is a common heading shift plus the along-path offset times that
+// feature's taught motion per metre. A robust line fit gives both, and the offset's standard
+// error. Where parallax cannot be measured (too few features seen in neighbouring local maps), a
+// parabola through the scores of the best local map and its neighbours stands in. The measurements drive a correction of the odometric distance that moves at a bounded rate
 // per metre travelled, so the replayed profile never jumps, and that stays where it is, leaving
 // progress to the odometry, whenever the views do not single out one place.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <deque>
+#include <memory>
 #include <optional>
+#include <unordered_map>
 #include <vector>
+
+#include <opencv2/core.hpp>
 
 #include "bearnav/localiser.hpp"
 #include "bearnav/params.hpp"
@@ -27,7 +39,10 @@ class VisualLocaliser final : public bearnav::Localiser {
         initial_sigma_(p.positive_number("initial_sigma")),
         measurement_sigma_(p.positive_number("measurement_sigma")),
         offset_noise_(p.non_negative_number("offset_noise")),
-        rate_noise_(p.non_negative_number("rate_noise")) {
+        rate_noise_(p.non_negative_number("rate_noise")),
+        parallax_(p.boolean("parallax")),
+        min_parallax_features_(p.integer_in("min_parallax_features", 3, 100000)),
+        parallax_sigma_floor_(p.positive_number("parallax_sigma_floor")) {
     reset();
   }
 
@@ -46,16 +61,27 @@ class VisualLocaliser final : public bearnav::Localiser {
       const std::size_t last =
           std::min(map.local_map_count() - 1, centre + static_cast<std::size_t>(neighbours_));
       std::vector<double> distances, scores;
+      std::vector<std::shared_ptr<const bearnav::LocalMap>> locals;
       std::vector<bearnav::AlignResult> aligned;
       for (std::size_t i = first; i <= last; ++i) {
-        const auto local = map.local_map(i);
-        aligned.push_back(in.aligner->align(local->features, *in.view, in.image_size));
-        distances.push_back(local->distance);
+        locals.push_back(map.local_map(i));
+        aligned.push_back(in.aligner->align(locals.back()->features, *in.view, in.image_size));
+        distances.push_back(locals.back()->distance);
         scores.push_back(aligned.back().vote.conclusive ? aligned.back().vote.support : 0.0);
       }
       at.maps_compared = static_cast<int>(aligned.size());
-      const auto measured = place(distances, scores);
-      if (measured) update(*measured - in.distance);
+      // Parallax needs no local map to stand out by its votes, only a view sharing features with
+      // one: on straights with far landmarks neighbouring local maps get the same support.
+      const double estimate = in.distance + offset_;
+      const auto best = distinct_best(scores);
+      const std::size_t base =
+          best ? *best : std::clamp(map.nearest_local_map(estimate), first, last) - first;
+      std::optional<Measurement> measured;
+      if (parallax_ && aligned[base].vote.conclusive)
+        measured = place_by_parallax(base, locals, aligned[base], in);
+      if (!measured && best)
+        measured = Measurement{parabola_vertex(distances, scores, *best), measurement_sigma_};
+      if (measured) update(measured->distance - in.distance, measured->sigma);
       follow(travelled);
       at.map_index = map.nearest_local_map(in.distance + correction_);
       if (at.map_index >= first && at.map_index <= last)
@@ -74,6 +100,7 @@ class VisualLocaliser final : public bearnav::Localiser {
     p_or_ = 0.0;
     p_rr_ = max_scale_error_ * max_scale_error_;
     last_distance_.reset();
+    motions_.clear();
   }
 
  private:
@@ -89,9 +116,9 @@ class VisualLocaliser final : public bearnav::Localiser {
     p_rr_ += rate_noise_ * rate_noise_ * travelled;
   }
 
-  void update(double measured_offset) {
+  void update(double measured_offset, double sigma) {
     const double innovation = measured_offset - offset_;
-    const double s = p_oo_ + measurement_sigma_ * measurement_sigma_;
+    const double s = p_oo_ + sigma * sigma;
     if (innovation * innovation > kGate * kGate * s) return;  // an outlier: another place looks alike
     const double k_o = p_oo_ / s, k_r = p_or_ / s;
     offset_ += k_o * innovation;
@@ -112,10 +139,14 @@ class VisualLocaliser final : public bearnav::Localiser {
     correction_ += std::clamp(offset_ - correction_, -step, step);
   }
 
-  // The distance along the path the scores point to, or nothing when no local map stands out:
-  // the best must have min_support votes and beat the mean of the others by min_contrast.
-  std::optional<double> place(const std::vector<double>& distances,
-                              const std::vector<double>& scores) const {
+  struct Measurement {
+    double distance;  // along the path, m
+    double sigma;     // its standard deviation, m
+  };
+
+  // The local map whose vote stands out, or nothing: the best must have min_support votes and
+  // beat the mean of the others by min_contrast.
+  std::optional<std::size_t> distinct_best(const std::vector<double>& scores) const {
     if (scores.size() < 2) return std::nullopt;
     const std::size_t best = std::max_element(scores.begin(), scores.end()) - scores.begin();
     double others = 0.0;
@@ -124,8 +155,13 @@ class VisualLocaliser final : public bearnav::Localiser {
     others /= static_cast<double>(scores.size() - 1);
     if (scores[best] < min_support_ || scores[best] < (1.0 + min_contrast_) * others)
       return std::nullopt;
+    return best;
+  }
+
+  // The vertex of the parabola through the best score and its two neighbours.
+  static double parabola_vertex(const std::vector<double>& distances,
+                                const std::vector<double>& scores, std::size_t best) {
     if (best == 0 || best + 1 == scores.size()) return distances[best];
-    // The vertex of the parabola through the best score and its two neighbours.
     const double left = scores[best - 1], centre = scores[best], right = scores[best + 1];
     const double curvature = left - 2.0 * centre + right;
     if (!(curvature < 0.0)) return distances[best];
@@ -134,6 +170,112 @@ class VisualLocaliser final : public bearnav::Localiser {
         offset > 0 ? distances[best + 1] - distances[best] : distances[best] - distances[best - 1];
     return distances[best] + offset * spacing;
   }
+
+  // Matches carry positions, not indices: a taught feature is found again by its exact position
+  // (the matcher copies keypoint coordinates unchanged).
+  static std::uint64_t position_key(const cv::Point2f& point) {
+    std::uint32_t x = 0, y = 0;
+    std::memcpy(&x, &point.x, 4);
+    std::memcpy(&y, &point.y, 4);
+    return (std::uint64_t(x) << 32) | y;
+  }
+
+  // Where each feature of local map `from` is in local map `to` (image x), for the features the
+  // two share: the taught motion of the features between two places. Kept for the few pairs
+  // around the robot; a learning repeat that replaces a local map's features makes a new pair.
+  const std::unordered_map<std::uint64_t, float>& taught_motion(
+      const std::shared_ptr<const bearnav::LocalMap>& from,
+      const std::shared_ptr<const bearnav::LocalMap>& to, const bearnav::LocaliserInput& in) {
+    for (const PairMotion& pair : motions_)
+      if (pair.from == from && pair.to == to) return pair.x_in_to;
+    if (motions_.size() >= kPairsKept) motions_.pop_front();
+    PairMotion pair{from, to, {}};
+    const bearnav::AlignResult shared = in.aligner->align(from->features, to->features, in.image_size);
+    for (const bearnav::Match& m : shared.matches)
+      if (std::abs(m.view_point.y - m.map_point.y) <= kMaxVerticalMotionPx)
+        pair.x_in_to.emplace(position_key(m.map_point), m.view_point.x);
+    motions_.push_back(std::move(pair));
+    return motions_.back().x_in_to;
+  }
+
+  // The view's place from parallax against local map `best` of the compared ones and its
+  // neighbours (see the top of the file), in bearings (rad, left positive), in which a turn of
+  // the robot moves every feature alike. Each feature the view shares with `best` whose taught
+  // bearing change per metre q towards a neighbour is known gives a point (q, view bearing -
+  // taught bearing) on the line heading + offset * q; the taught turn between the two places adds
+  // the same to every q and goes into the heading.
+  std::optional<Measurement> place_by_parallax(
+      std::size_t best, const std::vector<std::shared_ptr<const bearnav::LocalMap>>& locals,
+      const bearnav::AlignResult& view, const bearnav::LocaliserInput& in) {
+    const double focal =
+        0.5 * in.image_size.width / std::tan(0.5 * in.map->manifest().camera.horizontal_fov_rad);
+    const double centre_x = 0.5 * in.image_size.width;
+    const auto bearing = [&](double x) { return std::atan((centre_x - x) / focal); };
+    const double here = locals[best]->distance;
+    struct Neighbour {
+      const std::unordered_map<std::uint64_t, float>* x;
+      double along;  // m from `best`
+    };
+    std::vector<Neighbour> neighbours;
+    for (const std::size_t j : {best - 1, best + 1})
+      if (j < locals.size())  // best - 1 wraps around for best = 0
+        neighbours.push_back({&taught_motion(locals[best], locals[j], in), locals[j]->distance - here});
+    std::vector<cv::Vec2d> rows;
+    std::vector<double> y;
+    std::vector<bool> voted;  // whether the row's match is an inlier of the view's vote
+    for (std::size_t i = 0; i < view.matches.size(); ++i) {
+      const bearnav::Match& m = view.matches[i];
+      const double taught = bearing(m.map_point.x);
+      double lo_along = 0.0, lo_bearing = taught, hi_along = 0.0, hi_bearing = taught;
+      const std::uint64_t key = position_key(m.map_point);
+      for (const Neighbour& n : neighbours)
+        if (const auto found = n.x->find(key); found != n.x->end()) {
+          if (n.along < 0) lo_along = n.along, lo_bearing = bearing(found->second);
+          else hi_along = n.along, hi_bearing = bearing(found->second);
+        }
+      if (hi_along - lo_along <= 0.0) continue;
+      const double q = (hi_bearing - lo_bearing) / (hi_along - lo_along);
+      rows.emplace_back(1.0, q);
+      y.push_back(bearing(m.view_point.x) - taught);
+      voted.push_back(i < view.vote.inliers.size() && view.vote.inliers[i]);
+    }
+    cv::Vec2d fit(0.0, 0.0);
+    double sigma_offset = 0.0;
+    // The first fit is over the vote's inliers, as wide a band as the vote's window, which holds
+    // the parallax at the edges of the image; each next one keeps what lies near the last line,
+    // so that wrong matches and moved objects drop out.
+    for (std::size_t round = 0; round <= std::size(kInlierBandsPx); ++round) {
+      const auto inlier = [&](std::size_t k) {
+        return round == 0 ? voted[k]
+                          : std::abs(y[k] - rows[k].dot(fit)) <= kInlierBandsPx[round - 1] / focal;
+      };
+      cv::Matx22d normal = cv::Matx22d::zeros();
+      cv::Vec2d moment(0.0, 0.0);
+      int n = 0;
+      for (std::size_t k = 0; k < rows.size(); ++k)
+        if (inlier(k)) normal += rows[k] * rows[k].t(), moment += rows[k] * y[k], ++n;
+      if (n < min_parallax_features_) return std::nullopt;
+      bool invertible = false;
+      const cv::Matx22d inverse = normal.inv(cv::DECOMP_LU, &invertible);
+      if (!invertible) return std::nullopt;
+      const cv::Vec2d next = inverse * moment;
+      double residuals = 0.0;
+      for (std::size_t k = 0; k < rows.size(); ++k)
+        if (inlier(k)) {
+          const double r = y[k] - rows[k].dot(next);
+          residuals += r * r;
+        }
+      sigma_offset = std::sqrt(residuals / std::max(1, n - 2) * inverse(1, 1));
+      fit = next;
+    }
+    if (std::abs(fit[1]) > kMaxParallaxSpan || sigma_offset > measurement_sigma_) return std::nullopt;
+    return Measurement{here + fit[1], std::max(sigma_offset, parallax_sigma_floor_)};
+  }
+
+  struct PairMotion {
+    std::shared_ptr<const bearnav::LocalMap> from, to;
+    std::unordered_map<std::uint64_t, float> x_in_to;
+  };
 
   int neighbours_;
   int min_support_;
@@ -146,6 +288,19 @@ class VisualLocaliser final : public bearnav::Localiser {
   double measurement_sigma_;
   double offset_noise_;
   double rate_noise_;
+  bool parallax_;
+  int min_parallax_features_;
+  double parallax_sigma_floor_;
+  std::deque<PairMotion> motions_;
+  static constexpr std::size_t kPairsKept = 12;  // the pairs of the compared window, and a few
+  // Features of adjacent local maps move vertically by a few pixels at most (outward from the
+  // horizon as the camera advances); more is a wrong match.
+  static constexpr float kMaxVerticalMotionPx = 4.f;
+  // The fit measures within a local map's spacing or so of the best one; further is a poor fit.
+  static constexpr double kMaxParallaxSpan = 0.3;
+  // Inlier bands of the narrowing fit, px: wide enough at first for the view's full parallax
+  // at the edges of the image, then down to the features' localisation noise.
+  static constexpr double kInlierBandsPx[] = {6.0, 3.0, 2.0, 1.5};
   static constexpr double kGate = 3.0;  // standard deviations an accepted measurement may be off
   double correction_ = 0.0;
   double offset_ = 0.0, rate_ = 0.0;
@@ -161,9 +316,9 @@ const bearnav::PluginDescriptor descriptor{
     bearnav::kPluginAbiVersion,
     "visual",
     bearnav::PluginKind::Localiser,
-    "1.0.0",
-    "aligns the view with the neighbouring local maps and corrects the odometric distance toward "
-    "the best supported one, smoothly and within bounds",
+    "1.1.0",
+    "aligns the view with the neighbouring local maps, measures its place between them by "
+    "parallax, and corrects the odometric distance toward it, smoothly and within bounds",
     R"({
       "neighbours": 2,        // local maps compared on each side of the current estimate
       "min_support": 10,      // votes the best local map needs to count as a measurement
@@ -174,7 +329,13 @@ const bearnav::PluginDescriptor descriptor{
       "max_scale_error": 0.1, // largest odometry scale error against the teach's, and its
                               // prior standard deviation
       "initial_sigma": 0.5,   // m, prior standard deviation of the offset at the start
-      "measurement_sigma": 0.1,  // m, standard deviation of one measured place
+      "measurement_sigma": 0.1,  // m, standard deviation of a place measured by the scores, and
+                                 // the largest accepted for one measured by parallax
+      "parallax": true,       // measure the place by parallax (false: by the scores alone)
+      "min_parallax_features": 8,    // features a parallax fit needs
+      "parallax_sigma_floor": 0.08,  // m; the standard deviation a parallax fit is given at least:
+                                     // fits of successive views share their scene, so their errors
+                                     // are not independent
       "offset_noise": 0.02,   // m per sqrt(m) travelled: random drift of the offset
       "rate_noise": 0.002     // 1/sqrt(m): random drift of the scale error
     })",

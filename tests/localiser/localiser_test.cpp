@@ -125,6 +125,48 @@ TEST_F(Localisers, BadParametersNameTheParameter) {
   }
 }
 
+// The views of a second teach that started 0.1 m further along the path, half a local map
+// spacing: between two taught local maps, where only parallax says how far between.
+TEST_F(Localisers, VisualPlacesAViewBetweenLocalMapsByParallax) {
+  nlohmann::json json = nlohmann::json::parse(
+      R"({"feature": {"detector": "orb"}, "teach": {"map_spacing": 0.2},
+          "robot": {"name": "sim", "params": {"path": "oval",
+                                              "start_offset": {"x": 0.1, "y": 0, "theta": 0}}}})");
+  teach_from_config(Config::from_json(json, "localiser test"), test::build_registry(),
+                    dir_->path() / "ahead");
+  const Map ahead = Map::load(dir_->path() / "ahead");
+  // The RMS error of the place (distance + correction) against the truth, the taught distance
+  // whose ground-truth pose is nearest the view's, from 2 m on: the correction moves at most
+  // 0.2 m per metre.
+  const auto rms_error = [&](const nlohmann::json& params) {
+    const auto visual = make("visual", params);
+    double squares = 0.0;
+    int checked = 0;
+    for (std::size_t k = 2; k + 3 < ahead.local_map_count(); ++k) {
+      const LocalMap& view = ahead.local_maps()[k];
+      const Localisation at = visual->localise(input(view.distance, &view.features));
+      if (view.distance < 2.0) continue;
+      double best = std::numeric_limits<double>::infinity(), truth = 0.0;
+      for (double s = 0.0; s <= map_->length(); s += 0.002) {
+        const Pose2D taught = *taught_pose_at(*map_, s);
+        const double d = std::hypot(taught.x - view.ground_truth->x, taught.y - view.ground_truth->y);
+        if (d < best) best = d, truth = s;
+      }
+      const double error = view.distance + at.correction - truth;
+      squares += error * error;
+      ++checked;
+    }
+    EXPECT_GT(checked, 20);
+    return std::sqrt(squares / std::max(1, checked));
+  };
+  const double by_parallax = rms_error(nlohmann::json::object());
+  const double by_scores = rms_error({{"parallax", false}});
+  std::cout << "place error, RMS: by parallax " << by_parallax << " m, by the scores alone "
+            << by_scores << " m" << std::endl;
+  EXPECT_LT(by_parallax, 0.03);
+  EXPECT_LT(by_parallax, by_scores);
+}
+
 // Closed loop on the simulator: the repeat's odometry over-reads the distance by 15 % where the
 // teach's did by 2 % (the sim's scale_error), so the odometric distance runs ahead of the true
 // place by about 13 % of the distance travelled. The true place is the taught distance whose
