@@ -25,6 +25,7 @@ FeatureFrontend::~FeatureFrontend() = default;
 VotingStrategy::~VotingStrategy() = default;
 RobotBackend::~RobotBackend() = default;
 Localiser::~Localiser() = default;
+LocalMapSource::~LocalMapSource() = default;
 StepObserver::~StepObserver() = default;
 RecordsParams::~RecordsParams() = default;
 

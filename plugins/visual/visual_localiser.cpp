@@ -48,7 +48,7 @@ class VisualLocaliser final : public bearnav::Localiser {
       std::vector<double> distances, scores;
       std::vector<bearnav::AlignResult> aligned;
       for (std::size_t i = first; i <= last; ++i) {
-        const auto local = map.local_map(i);
+        const auto local = in.local_map(i);
         aligned.push_back(in.aligner->align(local->features, *in.view, in.image_size));
         distances.push_back(local->distance);
         scores.push_back(aligned.back().vote.conclusive ? aligned.back().vote.support : 0.0);

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <future>
+#include <stdexcept>
+
 #include "bearnav/engine.hpp"
 #include "bearnav/evaluation.hpp"
 #include "bearnav/file_io.hpp"
@@ -97,6 +100,7 @@ TEST(MapLearner, RatesFeaturesAndAddsWhatTheViewSawShiftedIntoTheMap) {
   const Sight sight = sight_of(taught, 0.9);
   MapLearner learner(map, learning(), {});
   visit(learner, sight, 0.0);
+  learner.finish();
 
   const auto learned = read_learned(map.directory());
   ASSERT_EQ(learned.count(0), 1u);
@@ -137,6 +141,7 @@ TEST(MapLearner, FeaturesThatKeepFailingAreRetired) {
   const Map reloaded = Map::load(map.directory());
   MapLearner learner(reloaded, learning(), {});
   visit(learner, sight, 0.0);
+  learner.finish();
   const LearnedLocalMap record = read_learned(map.directory()).at(0);
   EXPECT_EQ(record.generation, 3u);
   int taught = 0;
@@ -160,6 +165,65 @@ TEST(MapLearner, LearnsNothingFromVotesThatAreNotSure) {
   learner.finish();
   EXPECT_TRUE(read_learned(map.directory()).empty());
   EXPECT_EQ(learner.local_map(0)->features.keypoints.size(), 40u);
+}
+
+// The control step hands what it learned to the learner's writer and goes on. The first commit is
+// held here until the test has driven a second visit, which a step that waited for its commits
+// could not do: the hold is bounded only so that such a learner fails this test instead of
+// hanging it.
+TEST(MapLearner, TheStepGoesOnWhileACommitIsHeld) {
+  test::TempDir temp;
+  const Map map = write_map(temp.path() / "map");
+  const Sight sight = sight_of(*map.local_map(0), 0.9);
+  std::promise<void> entered, release;
+  std::future<void> commit_entered = entered.get_future();
+  std::shared_future<void> released = release.get_future().share();
+  bool held_until_released = true;
+  std::vector<std::uint32_t> committed;  // written by the commit thread, read after finish()
+  LearnedMapWriter writer(map.directory(), {/*fsync=*/false});
+  MapLearner learner(map, learning(), {}, [&](const LearnedLocalMap& record) {
+    if (committed.empty()) {
+      entered.set_value();
+      held_until_released = released.wait_for(std::chrono::seconds(30)) == std::future_status::ready;
+    }
+    writer.append(record);
+    writer.commit();
+    committed.push_back(record.generation);
+  });
+
+  visit(learner, sight, 0.0);
+  commit_entered.wait();
+  visit(learner, sight, 2.0);
+  // The learned local map is what the repeat steers by at once; the disk has nothing yet.
+  EXPECT_EQ(learner.local_map(0)->features.keypoints.size(), 60u);
+  EXPECT_EQ(learner.stats().commits, 0u);
+  EXPECT_TRUE(read_learned(map.directory()).empty());
+
+  release.set_value();
+  learner.finish();
+  EXPECT_TRUE(held_until_released) << "a step waited for the commit";
+  EXPECT_EQ(committed, (std::vector<std::uint32_t>{1, 2})) << "commits out of order";
+  EXPECT_EQ(learner.stats().commits, 2u);
+  EXPECT_EQ(read_learned(map.directory()).at(0).generation, 2u);
+}
+
+TEST(MapLearner, ACommitThatFailedIsThrownNamingTheFile) {
+  test::TempDir temp;
+  const Map map = write_map(temp.path() / "map");
+  MapLearner learner(map, learning(), {}, [](const LearnedLocalMap&) {
+    throw std::runtime_error("no space left on device");
+  });
+  visit(learner, sight_of(*map.local_map(0), 0.9), 0.0);
+  std::string error;
+  try {
+    learner.finish();
+  } catch (const Error& e) {
+    error = e.what();
+  }
+  EXPECT_NE(error.find((map.directory() / "learned.bin").string() + ": no space left on device"),
+            std::string::npos) << error;
+  EXPECT_NE(error.find("local map 0 "), std::string::npos) << error;
+  EXPECT_THROW(learner.rethrow_write_failure(), Error);
 }
 
 TEST(MapLearner, DisabledItHandsOutTheMapAndWritesNothing) {

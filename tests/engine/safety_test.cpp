@@ -513,5 +513,33 @@ TEST(Safety, ACorruptRecordMetWhileRepeatingStopsTheRobotNamingTheRecord) {
   }
 }
 
+// 9. A repeat that learns commits in the background: a commit that fails there ends the run at the
+// next step (or at its end), naming the file, with the robot stopped. Here the map's folder goes
+// away under the repeat, so no manifest can be written to commit what was learned.
+TEST(Safety, ALearningCommitThatFailsInTheBackgroundStopsTheRobotNamingTheFile) {
+  test::TempDir temp;
+  const fs::path dir = temp.path() / "map";
+  const Map map = teach_fake(dir);
+  WatchedRobot robot(kStraight);
+  robot.after_step = [&](int step) {
+    if (step == 1) fs::remove_all(dir);
+  };
+  const Aligner aligner = make_aligner(Config::builtin_default(), test::build_registry());
+  RepeatSettings settings;
+  settings.learning.enabled = true;
+  settings.learning.write.fsync = false;
+  std::string error;
+  try {
+    repeat(robot, aligner, map, settings, {});
+  } catch (const Error& e) {
+    error = e.what();
+  }
+  EXPECT_NE(error.find((dir / "manifest.json").string() + ": cannot create"), std::string::npos)
+      << error;
+  EXPECT_NE(error.find("learning stopped"), std::string::npos) << error;
+  ASSERT_FALSE(robot.commands.empty());
+  EXPECT_TRUE(stopped(robot.commands.back().velocity)) << "the last command must be zero";
+}
+
 }  // namespace
 }  // namespace bearnav

@@ -116,6 +116,36 @@ TEST_F(Localisers, VisualHoldsItsCorrectionWhenTheViewsSayNothing) {
   }
 }
 
+// A learning repeat's local maps are not the map's: the visual localiser must align the view with
+// the ones the input's source gives. This source serves at each local map the features taught one
+// local map further on, so the views, taught where the map says, are placed one local map back.
+TEST_F(Localisers, VisualReadsTheLocalMapsOfTheInputsSource) {
+  class OneAhead final : public LocalMapSource {
+   public:
+    std::shared_ptr<const LocalMap> local_map(std::size_t index) const override {
+      auto local = std::make_shared<LocalMap>(*map_->local_map(index));
+      local->features = map_->local_map(std::min(index + 1, map_->local_map_count() - 1))->features;
+      return local;
+    }
+  };
+  const OneAhead one_ahead;
+  const auto visual = make("visual");
+  const auto plain = make("visual");
+  double spacing = 0.0, shifted = 0.0, unshifted = 0.0;
+  std::size_t steps = 0;
+  for (std::size_t i = 4; i + 3 < map_->local_map_count(); ++i, ++steps) {
+    const double distance = map_->local_maps()[i].distance;
+    spacing += distance - map_->local_maps()[i - 1].distance;
+    LocaliserInput in = input(distance, &view_at(i));
+    unshifted = plain->localise(in).correction;
+    in.local_maps = &one_ahead;
+    shifted = visual->localise(in).correction;
+  }
+  spacing /= double(steps);
+  EXPECT_NEAR(unshifted, 0.0, 0.25 * spacing);
+  EXPECT_NEAR(shifted, -spacing, 0.25 * spacing);
+}
+
 TEST_F(Localisers, BadParametersNameTheParameter) {
   try {
     make("visual", {{"neighbours", 0}});

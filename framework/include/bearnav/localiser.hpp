@@ -1,5 +1,6 @@
 #pragma once
 #include <cstddef>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
 
@@ -8,6 +9,15 @@
 #include "bearnav/plugin.hpp"
 
 namespace bearnav {
+
+// Where a repeat's local maps come from: the map as opened, or, in a repeat that learns, the
+// features the earlier traversals left in them.
+class BEARNAV_API LocalMapSource {
+ public:
+  virtual ~LocalMapSource();
+  // Throws Error when the local map cannot be read.
+  virtual std::shared_ptr<const LocalMap> local_map(std::size_t index) const = 0;
+};
 
 // What a localiser sees at one step of a repeat. Pointers are valid during the call only.
 struct LocaliserInput {
@@ -20,6 +30,13 @@ struct LocaliserInput {
   const Features* view = nullptr;
   const Aligner* aligner = nullptr;  // aligns the view with a local map of the map
   cv::Size image_size;
+  // What the repeat steers by; nullptr: the map's own local maps. A localiser reads local maps
+  // through local_map() below, so that what it aligns is what the repeat steers by.
+  const LocalMapSource* local_maps = nullptr;
+
+  std::shared_ptr<const LocalMap> local_map(std::size_t index) const {
+    return local_maps ? local_maps->local_map(index) : map->local_map(index);
+  }
 };
 
 // Which local map to steer by and where along the path the robot is.
@@ -28,8 +45,8 @@ struct Localisation {
   // Metres added to the odometric distance: the repeat replays the profile, picks local maps and
   // ends traversals at distance + correction.
   double correction = 0.0;
-  // The view aligned with local map map_index, when the localiser aligned them anyway; the engine
-  // then steers by it instead of aligning the pair again.
+  // The view aligned with local_map(map_index) of the input, when the localiser aligned them
+  // anyway; the engine then steers by it instead of aligning the pair again.
   std::optional<AlignResult> aligned;
   int maps_compared = 0;  // local maps the view was aligned with in this step
 };

@@ -10,7 +10,7 @@ namespace bearnav {
 // against another value is refused at load time instead of crashing later. Types of other libraries
 // cross the boundary too (cv::Mat, nlohmann::json, std::string), so PluginBuild records their
 // versions as the plugin saw them at compile time.
-inline constexpr int kPluginAbiVersion = 3;
+inline constexpr int kPluginAbiVersion = 4;
 
 enum class PluginKind { Feature, Voting, Robot, Localiser };
 BEARNAV_API const char* to_string(PluginKind kind);

@@ -1,11 +1,17 @@
 #include "bearnav/learning.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <chrono>
+#include <cmath>
+#include <condition_variable>
 #include <cstring>
+#include <deque>
+#include <mutex>
 #include <sstream>
+#include <thread>
 #include <unordered_map>
+
+#include "../map/map_records.hpp"
 
 namespace bearnav {
 namespace {
@@ -27,18 +33,121 @@ std::unordered_map<std::uint64_t, std::size_t> index_by_position(const Features&
   return index;
 }
 
+double milliseconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
 }  // namespace
 
-MapLearner::MapLearner(const Map& map, const LearningSettings& settings, const RunHooks& hooks)
+struct MapLearner::Writer {
+  Writer(Commit commit, std::filesystem::path file)
+      : commit(std::move(commit)), file(std::move(file)), thread([this] { run(); }) {}
+  ~Writer() { close(); }
+
+  // Waits while the queue is full: a disk that far behind holds the step up rather than the
+  // queue growing without bound.
+  void push(LearnedLocalMap record) {
+    std::unique_lock<std::mutex> lock(mutex);
+    room.wait(lock, [&] { return queue.size() < kQueued || failure; });
+    if (failure) return;  // nothing may land after a record that did not; the failure is thrown
+    queue.push_back(std::move(record));
+    wake.notify_one();
+  }
+
+  // Commits what is queued, then ends the thread.
+  void close() {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      closing = true;
+    }
+    wake.notify_one();
+    if (thread.joinable()) thread.join();
+  }
+
+  void run() {
+    std::unique_lock<std::mutex> lock(mutex);
+    while (true) {
+      wake.wait(lock, [&] { return closing || !queue.empty(); });
+      if (queue.empty()) return;
+      const LearnedLocalMap record = std::move(queue.front());
+      queue.pop_front();
+      room.notify_one();
+      lock.unlock();
+      const auto start = std::chrono::steady_clock::now();
+      std::string failed;
+      try {
+        commit(record);
+      } catch (const Error& e) {
+        failed = e.what();  // names its file
+      } catch (const std::exception& e) {
+        failed = file.string() + ": " + e.what();
+      } catch (...) {
+        failed = file.string() + ": an unknown error";
+      }
+      const double ms = milliseconds_since(start);
+      lock.lock();
+      if (!failed.empty()) {
+        failure = failed + "; learning stopped, local map " + std::to_string(record.index) +
+                  " and the updates after it were not committed";
+        queue.clear();
+        room.notify_all();
+        return;
+      }
+      ++commits;
+      commit_ms_total += ms;
+      commit_ms_max = std::max(commit_ms_max, ms);
+    }
+  }
+
+  static constexpr std::size_t kQueued = 4;
+  const Commit commit;
+  const std::filesystem::path file;
+  std::mutex mutex;
+  std::condition_variable wake, room;
+  std::deque<LearnedLocalMap> queue;
+  bool closing = false;
+  std::optional<std::string> failure;
+  std::size_t commits = 0;
+  double commit_ms_total = 0.0;
+  double commit_ms_max = 0.0;
+  std::thread thread;  // last: it starts once everything it uses is built
+};
+
+MapLearner::MapLearner(const Map& map, const LearningSettings& settings, const RunHooks& hooks,
+                       Commit commit)
     : map_(map), settings_(settings), hooks_(hooks) {
   if (!settings_.enabled) return;
   const CameraInfo& camera = map.manifest().camera;
   px_per_rad_ = camera.horizontal_fov_rad > 0.0 ? camera.width / camera.horizontal_fov_rad : 0.0;
-  writer_ = std::make_unique<LearnedMapWriter>(map.directory(), settings_.write);
   stored_ = read_learned(map.directory());
+  if (!commit) {
+    auto writer = std::make_shared<LearnedMapWriter>(map.directory(), settings_.write);
+    commit = [writer](const LearnedLocalMap& record) {
+      writer->append(record);
+      writer->commit();
+    };
+  }
+  writer_ = std::make_unique<Writer>(std::move(commit), map.directory() / detail::kLearnedFile);
 }
 
 MapLearner::~MapLearner() = default;
+
+void MapLearner::rethrow_write_failure() const {
+  if (!writer_) return;
+  std::lock_guard<std::mutex> lock(writer_->mutex);
+  if (writer_->failure) throw Error(*writer_->failure);
+}
+
+MapLearner::Stats MapLearner::stats() const {
+  Stats stats = stats_;
+  if (!writer_) return stats;
+  std::lock_guard<std::mutex> lock(writer_->mutex);
+  stats.updates = stats.commits = writer_->commits;
+  stats.commit_ms_total = writer_->commit_ms_total;
+  stats.commit_ms_max = writer_->commit_ms_max;
+  return stats;
+}
 
 MapLearner::Entry& MapLearner::entry(std::size_t index) {
   auto found = entries_.find(index);
@@ -90,6 +199,13 @@ void MapLearner::follow(const TelemetryRecord& step, const VoteResult& vote) {
 void MapLearner::observe(const TelemetryRecord& step, const Features& view,
                          const AlignResult& aligned) {
   if (!settings_.enabled) return;
+  const auto start = std::chrono::steady_clock::now();
+  learn(step, view, aligned);
+  stats_.observe_ms_max = std::max(stats_.observe_ms_max, milliseconds_since(start));
+}
+
+void MapLearner::learn(const TelemetryRecord& step, const Features& view,
+                       const AlignResult& aligned) {
   const std::size_t index = step.map_index;
   if (visit_ && visit_->index != index) close_visit();
   Entry& e = entry(index);
@@ -194,30 +310,25 @@ void MapLearner::close_visit() {
   e.local_map = std::move(local_map);
   e.ratings = record.ratings;
   e.origins = record.origins;
-
-  const auto start = std::chrono::steady_clock::now();
-  writer_->append(record);
-  writer_->commit();
-  const double ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  ++stats_.updates;
-  ++stats_.commits;
-  stats_.commit_ms_total += ms;
-  stats_.commit_ms_max = std::max(stats_.commit_ms_max, ms);
+  writer_->push(std::move(record));
 }
 
 void MapLearner::finish() {
   if (!settings_.enabled) return;
   close_visit();
+  writer_->close();
+  rethrow_write_failure();
   if (!hooks_.on_status) return;
+  const Stats s = stats();
   std::ostringstream line;
   line.setf(std::ios::fixed);
   line.precision(2);
-  line << "learning: " << stats_.updates << " local map updates committed to "
-       << map_.directory().string() << " (" << stats_.added << " features added, "
-       << stats_.retired << " that kept failing retired); commit "
-       << (stats_.commits ? stats_.commit_ms_total / double(stats_.commits) : 0.0)
-       << " ms mean, " << stats_.commit_ms_max << " ms max";
+  line << "learning: " << s.updates << " local map updates committed to "
+       << map_.directory().string() << " (" << s.added << " features added, " << s.retired
+       << " that kept failing retired); commit "
+       << (s.commits ? s.commit_ms_total / double(s.commits) : 0.0) << " ms mean, "
+       << s.commit_ms_max << " ms max, in the background; the control step spent at most "
+       << s.observe_ms_max << " ms learning";
   hooks_.on_status(line.str());
 }
 

@@ -4,6 +4,7 @@
 
 #include "bearnav/engine.hpp"
 #include "bearnav/learning.hpp"
+#include "bearnav/localiser.hpp"
 #include "inconclusive.hpp"
 #include "safe_loop.hpp"
 
@@ -51,6 +52,18 @@ double profile_angular(const Map& map, double distance, const ProfileEntry& here
   return here.linear * profile_turn(map.profile(), distance, distance + ahead) / ahead;
 }
 
+// The localiser reads the local maps the repeat steers by, learned features included.
+class LearnerLocalMaps final : public LocalMapSource {
+ public:
+  explicit LearnerLocalMaps(MapLearner& learner) : learner_(learner) {}
+  std::shared_ptr<const LocalMap> local_map(std::size_t index) const override {
+    return learner_.local_map(index);
+  }
+
+ private:
+  MapLearner& learner_;
+};
+
 }  // namespace
 
 RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& map,
@@ -74,6 +87,10 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
   if (!(length > 0.0)) throw Error("the map's path has zero length; nothing to repeat");
   if (settings.traversals < 1) throw Error("repeat: traversals must be at least 1");
 
+  // Before the guard, so that on the way out the robot is stopped first and the learner's queued
+  // commits are waited for after.
+  MapLearner learner(map, use_vision ? settings.learning : LearningSettings{}, hooks);
+  const LearnerLocalMaps local_maps(learner);
   const SafetySettings& safety = settings.safety;
   detail::RobotGuard robot(backend, safety, settings.control_period);
   detail::ControlClock clock(robot, settings.control_period);
@@ -81,7 +98,6 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
   RepeatResult result;
   TelemetryRecord record;
   detail::InconclusiveSlowdown slowdown(settings.inconclusive_streak, settings.inconclusive_speed);
-  MapLearner learner(map, use_vision ? settings.learning : LearningSettings{}, hooks);
   try {
     detail::wait_for_sensors(robot, clock, safety, use_vision, hooks);
     if (settings.localiser) settings.localiser->reset();
@@ -91,12 +107,14 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
     double progress_distance = start_distance;
     double progress_time = clock.elapsed();
     const double run_start = progress_time;
+    const cv::Size image_size(camera.width, camera.height);
 
     while (true) {
       if (hooks.stop && hooks.stop->load()) {
         result.interrupted = true;
         break;
       }
+      learner.rethrow_write_failure();
       const auto step_start = std::chrono::steady_clock::now();
       const double now = clock.elapsed();
       record.time = now - run_start;
@@ -131,35 +149,40 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
       record.camera_age = 0.0;
 
       StepSnapshot snapshot;
-      std::shared_ptr<const LocalMap> local_map;  // held for the step's observers
       Features view;
-      AlignResult aligned;
       if (use_vision) {
         const CameraFrame frame =
             detail::current_frame(robot, safety, &record.camera_age, &record.camera_fresh);
         snapshot.image = frame.image;
         // A frame older than camera_timeout shows where the robot was, not where it is.
         if (record.camera_fresh) view = aligner.pipeline().extract(frame.image);
-        const cv::Size image_size(camera.width, camera.height);
-        Localisation at{map.nearest_local_map(distance), 0.0, std::nullopt, 0};
+      }
+      // Without vision the localiser still runs, without a view: it keeps what it knew.
+      Localisation at;
+      if (map.local_map_count() > 0) {
+        at.map_index = map.nearest_local_map(distance);
         if (settings.localiser)
-          at = settings.localiser->localise(
-              {distance - record.distance_correction, &map,
-               record.camera_fresh ? &view : nullptr, &aligner, image_size});
-        distance += at.correction - record.distance_correction;
-        record.distance_correction = at.correction;
-        record.distance = distance;  // the learner reads it
-        record.map_index = at.map_index;
-        record.maps_compared = at.maps_compared;
+          at = settings.localiser->localise({distance - record.distance_correction, &map,
+                                             record.camera_fresh ? &view : nullptr, &aligner,
+                                             image_size, &local_maps});
+      }
+      distance += at.correction - record.distance_correction;
+      record.distance_correction = at.correction;
+      record.distance = distance;
+      record.map_index = at.map_index;
+      record.maps_compared = at.maps_compared;
+
+      std::shared_ptr<const LocalMap> local_map;  // held for the step's observers
+      AlignResult aligned;
+      if (use_vision) {
         // An opened map reads the local maps ahead on its own thread, so the step finds them read.
         map.prefetch(distance);
         local_map = learner.local_map(record.map_index);
         snapshot.local_map = local_map.get();
         if (record.camera_fresh) {
-          // The localiser aligned with the map as opened; a learner may hold newer features.
-          aligned = at.aligned && !learner.enabled()
-                        ? std::move(*at.aligned)
-                        : aligner.align(snapshot.local_map->features, view, image_size);
+          // The localiser read its local maps from the learner too, so its alignment is this one.
+          aligned = at.aligned ? std::move(*at.aligned)
+                               : aligner.align(snapshot.local_map->features, view, image_size);
           snapshot.view = &view;
           snapshot.aligned = &aligned;
           learner.observe(record, view, aligned);
@@ -176,7 +199,6 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
         }
       }
 
-      record.distance = distance;
       const ProfileEntry& profile = map.profile_at(distance);
       const double pace = slowdown.pace(use_vision && !record.conclusive);
       const Velocity wanted =
