@@ -18,7 +18,7 @@ namespace bearnav {
 // the map's own local maps and writes nothing. The repeat asks it for every local map, so a
 // traversal sees what the earlier ones learned.
 //
-// A commit fsyncs, which takes tens of milliseconds against a control period of 100, so the
+// A commit fsyncs, which takes tens of milliseconds against a control period of 100 ms, so the
 // records are committed in order, each atomically, by a thread of the learner's own; the learned
 // local map the repeat steers by is updated at once. A commit that fails stops all later ones and
 // is thrown by the next rethrow_write_failure() or finish().
