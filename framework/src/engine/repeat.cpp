@@ -157,7 +157,8 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
         // A frame older than camera_timeout shows where the robot was, not where it is.
         if (record.camera_fresh) view = aligner.pipeline().extract(frame.image);
       }
-      // Without vision the localiser still runs, without a view: it keeps what it knew.
+      // Every mode localises; without vision there is no view, so the localiser keeps what it
+      // knew. A map without local maps (only a profile-only repeat takes one) has none to pick.
       Localisation at;
       if (map.local_map_count() > 0) {
         at.map_index = map.nearest_local_map(distance);
