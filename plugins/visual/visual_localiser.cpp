@@ -64,7 +64,7 @@ class VisualLocaliser final : public bearnav::Localiser {
       std::vector<std::shared_ptr<const bearnav::LocalMap>> locals;
       std::vector<bearnav::AlignResult> aligned;
       for (std::size_t i = first; i <= last; ++i) {
-        locals.push_back(map.local_map(i));
+        locals.push_back(in.local_map(i));
         aligned.push_back(in.aligner->align(locals.back()->features, *in.view, in.image_size));
         distances.push_back(locals.back()->distance);
         scores.push_back(aligned.back().vote.conclusive ? aligned.back().vote.support : 0.0);
