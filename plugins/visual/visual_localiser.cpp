@@ -1,20 +1,22 @@
 // Along-path localisation from the images, beyond the paper: the view is aligned with the local
 // maps around the current estimate, each scored by the support of its vote (the matches that agree
-// on one shift, which falls off as the taught place moves away from the robot's). The best one
-// says near which local map the robot is; where exactly comes from parallax: between two taught
-// local maps a feature moves across the image by an amount that depends on its bearing and depth
-// (outward on both sides as the camera advances), so the view's displacement from the best local
-// map, feature by feature, is a common heading shift plus the along-path offset times that
-// feature's taught motion per metre. A robust line fit gives both, and the offset's standard
-// error. Where parallax cannot be measured (too few features seen in neighbouring local maps), a
-// parabola through the scores of the best local map and its neighbours stands in. The measurements drive a correction of the odometric distance that moves at a bounded rate
-// per metre travelled, so the replayed profile never jumps, and that stays where it is, leaving
-// progress to the odometry, whenever the views do not single out one place.
+// on one shift, which falls off as the taught place moves away from the robot's). The one that
+// stands out, or else the one nearest the estimate, says near which local map the robot is; where
+// exactly comes from parallax: between two taught local maps a feature's bearing changes by an
+// amount that depends on its bearing and depth (outward on both sides as the camera advances), so
+// the view's bearings against that local map's, feature by feature, are a common heading shift
+// plus the along-path offset times that feature's taught change per metre. A robust line fit gives
+// both, and the offset's standard error. Where parallax cannot be measured (too few features seen
+// in neighbouring local maps), a parabola through the scores of the standout local map and its
+// neighbours stands in. The measurements drive a correction of the odometric distance that moves
+// at a bounded rate per metre travelled, so the replayed profile never jumps, and that stays where
+// it is, leaving progress to the odometry, whenever the views say nothing.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <deque>
+#include <iterator>
 #include <memory>
 #include <optional>
 #include <unordered_map>
@@ -182,20 +184,22 @@ class VisualLocaliser final : public bearnav::Localiser {
 
   // Where each feature of local map `from` is in local map `to` (image x), for the features the
   // two share: the taught motion of the features between two places. Kept for the few pairs
-  // around the robot; a learning repeat that replaces a local map's features makes a new pair.
-  const std::unordered_map<std::uint64_t, float>& taught_motion(
-      const std::shared_ptr<const bearnav::LocalMap>& from,
-      const std::shared_ptr<const bearnav::LocalMap>& to, const bearnav::LocaliserInput& in) {
+  // around the robot (shared, so that one dropped from the cache outlives the step using it); a
+  // learning repeat that replaces a local map's features makes a new pair.
+  using FeatureX = std::unordered_map<std::uint64_t, float>;
+  std::shared_ptr<const FeatureX> taught_motion(const std::shared_ptr<const bearnav::LocalMap>& from,
+                                                const std::shared_ptr<const bearnav::LocalMap>& to,
+                                                const bearnav::LocaliserInput& in) {
     for (const PairMotion& pair : motions_)
       if (pair.from == from && pair.to == to) return pair.x_in_to;
     if (motions_.size() >= kPairsKept) motions_.pop_front();
-    PairMotion pair{from, to, {}};
+    auto x_in_to = std::make_shared<FeatureX>();
     const bearnav::AlignResult shared = in.aligner->align(from->features, to->features, in.image_size);
     for (const bearnav::Match& m : shared.matches)
       if (std::abs(m.view_point.y - m.map_point.y) <= kMaxVerticalMotionPx)
-        pair.x_in_to.emplace(position_key(m.map_point), m.view_point.x);
-    motions_.push_back(std::move(pair));
-    return motions_.back().x_in_to;
+        x_in_to->emplace(position_key(m.map_point), m.view_point.x);
+    motions_.push_back({from, to, x_in_to});
+    return x_in_to;
   }
 
   // The view's place from parallax against local map `best` of the compared ones and its
@@ -213,13 +217,13 @@ class VisualLocaliser final : public bearnav::Localiser {
     const auto bearing = [&](double x) { return std::atan((centre_x - x) / focal); };
     const double here = locals[best]->distance;
     struct Neighbour {
-      const std::unordered_map<std::uint64_t, float>* x;
+      std::shared_ptr<const FeatureX> x;
       double along;  // m from `best`
     };
     std::vector<Neighbour> neighbours;
     for (const std::size_t j : {best - 1, best + 1})
       if (j < locals.size())  // best - 1 wraps around for best = 0
-        neighbours.push_back({&taught_motion(locals[best], locals[j], in), locals[j]->distance - here});
+        neighbours.push_back({taught_motion(locals[best], locals[j], in), locals[j]->distance - here});
     std::vector<cv::Vec2d> rows;
     std::vector<double> y;
     std::vector<bool> voted;  // whether the row's match is an inlier of the view's vote
@@ -274,7 +278,7 @@ class VisualLocaliser final : public bearnav::Localiser {
 
   struct PairMotion {
     std::shared_ptr<const bearnav::LocalMap> from, to;
-    std::unordered_map<std::uint64_t, float> x_in_to;
+    std::shared_ptr<const FeatureX> x_in_to;
   };
 
   int neighbours_;
