@@ -14,7 +14,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <deque>
 #include <iterator>
 #include <memory>
@@ -173,15 +172,6 @@ class VisualLocaliser final : public bearnav::Localiser {
     return distances[best] + offset * spacing;
   }
 
-  // Matches carry positions, not indices: a taught feature is found again by its exact position
-  // (the matcher copies keypoint coordinates unchanged).
-  static std::uint64_t position_key(const cv::Point2f& point) {
-    std::uint32_t x = 0, y = 0;
-    std::memcpy(&x, &point.x, 4);
-    std::memcpy(&y, &point.y, 4);
-    return (std::uint64_t(x) << 32) | y;
-  }
-
   // Where each feature of local map `from` is in local map `to` (image x), for the features the
   // two share: the taught motion of the features between two places. Kept for the few pairs
   // around the robot (shared, so that one dropped from the cache outlives the step using it); a
@@ -197,7 +187,7 @@ class VisualLocaliser final : public bearnav::Localiser {
     const bearnav::AlignResult shared = in.aligner->align(from->features, to->features, in.image_size);
     for (const bearnav::Match& m : shared.matches)
       if (std::abs(m.view_point.y - m.map_point.y) <= kMaxVerticalMotionPx)
-        x_in_to->emplace(position_key(m.map_point), m.view_point.x);
+        x_in_to->emplace(bearnav::position_key(m.map_point), m.view_point.x);
     motions_.push_back({from, to, x_in_to});
     return x_in_to;
   }
@@ -231,7 +221,7 @@ class VisualLocaliser final : public bearnav::Localiser {
       const bearnav::Match& m = view.matches[i];
       const double taught = bearing(m.map_point.x);
       double lo_along = 0.0, lo_bearing = taught, hi_along = 0.0, hi_bearing = taught;
-      const std::uint64_t key = position_key(m.map_point);
+      const std::uint64_t key = bearnav::position_key(m.map_point);
       for (const Neighbour& n : neighbours)
         if (const auto found = n.x->find(key); found != n.x->end()) {
           if (n.along < 0) lo_along = n.along, lo_bearing = bearing(found->second);

@@ -1,4 +1,6 @@
 #pragma once
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <opencv2/core.hpp>
 #include <vector>
@@ -13,6 +15,15 @@ struct Match {
   cv::Point2f view_point;
   float distance = 0.f;  // descriptor distance in the descriptor's norm
 };
+
+// Matches carry positions, not indices: a feature is found again by the exact bits of its
+// position, which the matcher copies from the keypoint unchanged.
+inline std::uint64_t position_key(const cv::Point2f& point) {
+  std::uint32_t x = 0, y = 0;
+  std::memcpy(&x, &point.x, 4);
+  std::memcpy(&y, &point.y, 4);
+  return (std::uint64_t(x) << 32) | y;
+}
 
 struct VoteResult {
   // False when too few matches agree: the caller must then steer by the path profile alone and

@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
-#include <cstring>
 #include <deque>
 #include <mutex>
 #include <sstream>
@@ -15,15 +14,6 @@
 
 namespace bearnav {
 namespace {
-
-// Matches carry positions, not indices; a feature is found again by its exact position (the
-// matcher copies keypoint coordinates unchanged).
-std::uint64_t position_key(const cv::Point2f& point) {
-  std::uint32_t x = 0, y = 0;
-  std::memcpy(&x, &point.x, 4);
-  std::memcpy(&y, &point.y, 4);
-  return (std::uint64_t(x) << 32) | y;
-}
 
 std::unordered_map<std::uint64_t, std::size_t> index_by_position(const Features& features) {
   std::unordered_map<std::uint64_t, std::size_t> index;
