@@ -26,15 +26,10 @@ namespace {
 namespace fs = std::filesystem;
 using namespace bearnav;
 using experiments::Frontend;
+using experiments::Offset;
+using experiments::paper_offsets;
 using experiments::world_of;
 
-// The paper's displacements at the start of the repeat: 1 m (here sideways, outwards) and 0.9 m
-// longitudinal + 0.8 m lateral.
-struct Offset {
-  std::string name;
-  double x, y;
-};
-const std::vector<Offset> kOffsets = {{"1m", 0.0, -1.0}, {"0.9m+0.8m", -0.9, -0.8}};
 
 struct Options {
   std::vector<std::string> experiments;
@@ -219,7 +214,7 @@ class Experiments {
   void closed_loop(const Frontend& frontend, const std::string& experiment, RepeatMode mode,
                    const std::vector<std::string>& paths, int loops) {
     for (const std::string& path : paths)
-      for (const Offset& offset : kOffsets)
+      for (const Offset& offset : paper_offsets())
         if (options_.path.empty() || options_.path == path)
           run({experiment, path, frontend.name, offset.name}, frontend, offset, mode, loops);
   }
@@ -229,7 +224,7 @@ class Experiments {
   // simulated world. On the straight segments it reports how the lateral and the longitudinal
   // errors change from the segment's start to its end.
   void model(const Frontend& frontend, const std::string& path) {
-    const Offset& offset = kOffsets.front();
+    const Offset& offset = paper_offsets().front();
     const RunKey key{"model", path, frontend.name, offset.name};
     const ClosedLoopRecord record = run(key, frontend, offset, RepeatMode::ProfileAndVision, 1);
     const Map& map = map_for(frontend, path);

@@ -39,6 +39,7 @@ struct Options {
   std::vector<std::string> paths, scenarios, variants;
   std::vector<Frontend> frontends;
   int loops = 10, seeds = 3;
+  std::optional<Offset> offset;  // none: each scenario's own start offset
   fs::path out, configs;
 };
 
@@ -59,7 +60,7 @@ std::vector<std::string> pick(const std::string& option, const std::optional<std
 bool parse(int argc, char** argv, Options& options) {
   cli::Args args(
       "bearnav experiment robustness [--loops N] [--out DIR] [--path P] [--scenario S] "
-      "[--frontend F] [--variant V] [--seeds N] [--configs DIR]",
+      "[--frontend F] [--variant V] [--seeds N] [--offset O] [--configs DIR]",
       "Teaches each path by day and repeats it under each scenario, for each frontend and "
       "variant (cumulative: paper, confident, along-path, full), plus the profile-only repeat "
       "as the reference, over several noise seeds. Writes robustness.csv (loop-end error, the "
@@ -73,6 +74,10 @@ bool parse(int argc, char** argv, Options& options) {
       .option("frontend", "F", "orb, agast+brief, surf", "all")
       .option("variant", "V", "paper, confident, along-path, full", "all")
       .option("seeds", "N", "noise seeds per run, from the scenario's noise_seed on", "3")
+      .option("offset", "O",
+              "start offset of every repeat: 1m (sideways), 0.9m+0.8m (behind and sideways), or "
+              "scenario (each scenario config's own)",
+              "scenario")
       .option("configs", "DIR", "scenario and variant configs", BEARNAV_ROBUSTNESS_CONFIGS);
   if (!args.parse(argc, argv)) return false;
   options.loops = args.get_int("loops");
@@ -87,6 +92,16 @@ bool parse(int argc, char** argv, Options& options) {
   for (const std::string& name : pick("frontend", args.get_optional("frontend"), frontend_names))
     for (const Frontend& f : shipped_frontends())
       if (f.name == name) options.frontends.push_back(f);
+  if (const auto offset = args.get_optional("offset"); offset && *offset != "scenario") {
+    std::vector<std::string> names;
+    for (const Offset& o : paper_offsets()) {
+      if (o.name == *offset) options.offset = o;
+      names.push_back(o.name);
+    }
+    if (!options.offset)
+      throw Error("--offset: expected scenario or one of " + join(names) + ", got '" + *offset +
+                  "'");
+  }
   options.out = args.get("out");
   options.configs = args.get("configs");
   return true;
@@ -206,6 +221,9 @@ class Robustness {
       }
     nlohmann::json& params = config["robot"]["params"];
     params["noise_seed"] = params.value("noise_seed", 1) + seed;
+    if (options_.offset)
+      params["start_offset"] = {
+          {"x", options_.offset->x}, {"y", options_.offset->y}, {"theta", 0.0}};
     return Config::from_json(config, origin);
   }
 
@@ -281,6 +299,9 @@ class Robustness {
     seeds_csv << "scenario,path,frontend,variant,seed,loop,error_m,rms_m,max_m,longitudinal_m,"
                  "lateral_m\n";
     std::ostringstream md;
+    if (options_.offset)
+      md << "Every repeat started " << options_.offset->name << " off the path's start (x "
+         << options_.offset->x << " m, y " << options_.offset->y << " m).\n\n";
     md << "Loop-end position error [m], the worst of " << options_.seeds
        << " noise seeds (loop 0: the start of the repeat); RMS and max: along each loop, against "
           "the taught pose at the same distance, worst loop and seed; below profile-only: loop "

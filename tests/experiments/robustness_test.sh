@@ -27,3 +27,14 @@ grep -Eq '^day,oval,orb,paper,0,(0\.9[5-9][0-9]|1\.0[0-4][0-9])$' "$out/robustne
 grep -q '| day | oval | orb | along-path |' "$out/robustness.md" || fail "along-path missing from the table"
 [ -s "$out/robustness-oval-orb.png" ] || fail "no plot"
 echo "robustness subset: $(grep -c . "$out/robustness.csv") rows"
+# --offset replaces every scenario's start offset: loop 0 is the paper's 0.9 m + 0.8 m, 1.204 m.
+"$build/bin/bearnav-experiment" robustness --path oval --scenario day --frontend orb \
+  --variant paper --loops 1 --seeds 1 --offset 0.9m+0.8m --out "$out/offset" \
+  --configs "$source_dir/configs/robustness" > "$out/log.txt"
+grep -Eq '^day,oval,orb,paper,0,1\.(19[5-9]|20[0-9]|21[0-4])$' "$out/offset/robustness.csv" ||
+  fail "loop 0 of paper is not the 0.9 m + 0.8 m start offset"
+if "$build/bin/bearnav-experiment" robustness --offset 2m --out "$out/bad" > "$out/log.txt" 2>&1; then
+  fail "--offset 2m was accepted"
+fi
+grep -q "^.*--offset: expected scenario or one of 1m, 0.9m+0.8m, got '2m'" "$out/log.txt" ||
+  fail "--offset 2m: $(cat "$out/log.txt")"
