@@ -13,9 +13,12 @@ namespace {
 // against each plugin's own defaults instead, once the plugin is known.
 const char* const kDefaultConfig = R"json({
   "plugin_paths": [],
+  // AGAST corners with BRIEF, as the original system: of the shipped frontends the fewest wrong
+  // shifts on the shared seasonal pair sets (2.7 / 3.6 % against ORB's 17.6 / 18.8 %), the best
+  // closed loop on the simulator's robustness matrix, and faster to extract than ORB (README)
   "feature": {
-    "detector": {"name": "orb", "params": {}},
-    "descriptor": {"name": "orb", "params": {}}
+    "detector": {"name": "agast", "params": {}},
+    "descriptor": {"name": "brief", "params": {}}
   },
   // No ratio test: under seasonal change a true match's second neighbour is nearly as close
   // (foliage, snow, facades), so Lowe's 0.7 discarded ~85% of true matches on the shared sets
@@ -25,8 +28,10 @@ const char* const kDefaultConfig = R"json({
   "voting": {"name": "histogram", "params": {}},
   // where along the path the repeat is: which local map to steer by and a distance correction;
   // "odometry" is the paper's (the odometric distance alone), "visual" also compares the view with
-  // the neighbouring local maps
-  "localiser": {"name": "odometry", "params": {}},
+  // the neighbouring local maps; with AGAST+BRIEF the visual one is the better on 10 of the
+  // robustness matrix's 12 rows, and from the paper's second offset it keeps the square at night
+  // from diverging where the odometric one does not (README)
+  "localiser": {"name": "visual", "params": {}},
   // the robot backend plugin that teach and repeat drive
   "robot": {"name": "sim", "params": {}},
   // map_spacing: metres between local maps; control_period: s per step; max_duration: s of robot time
@@ -35,9 +40,10 @@ const char* const kDefaultConfig = R"json({
   // max_*: limits every command is clamped to (m/s, rad/s, m/s^2, rad/s^2), 0: the robot's own;
   // inconclusive_streak: steps in a row without a conclusive vote after which the robot drives at
   // inconclusive_speed (a fraction of the profile's speed) until one is conclusive; 0: never
+  // (10: a second at the default control period)
   "repeat": {"mode": "profile+vision", "gain": 1.0, "max_correction": 1.0, "traversals": 1,
              "control_period": 0.1, "vision_only_speed": 0.3, "stall_timeout": 30,
-             "inconclusive_streak": 0, "inconclusive_speed": 0.5,
+             "inconclusive_streak": 10, "inconclusive_speed": 0.5,
              "max_linear": 0, "max_angular": 0, "max_linear_accel": 0, "max_angular_accel": 0,
              // Maps that learn (engine.hpp LearningSettings): a vote with min_support inliers
              // making min_confidence of the matches starts the tracked heading error; votes and

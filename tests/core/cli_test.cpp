@@ -161,8 +161,10 @@ TEST_F(CliTest, AlignWithTheDefaultConfigLoadsOnlyThePluginsItNames) {
       test::run_command("LD_DEBUG=libs " + (test::bin_dir() / "bearnav").string() + " align", &output);
   ASSERT_EQ(status, 0) << output;
   EXPECT_GT(lines_containing(output, "calling init: "), 0) << "LD_DEBUG printed nothing";
-  EXPECT_GT(lines_containing(output, "bearnav_orb.so"), 0) << output;
+  EXPECT_GT(lines_containing(output, "bearnav_agast.so"), 0) << output;
+  EXPECT_GT(lines_containing(output, "bearnav_brief.so"), 0) << output;
   EXPECT_GT(lines_containing(output, "bearnav_histogram.so"), 0) << output;
+  EXPECT_EQ(lines_containing(output, "bearnav_orb.so"), 0) << output;
   // Cyclone DDS is the ros2 plugin's dependency; the simulator is not named either.
   EXPECT_EQ(lines_containing(output, "libddsc"), 0);
   EXPECT_EQ(lines_containing(output, "bearnav_ros2.so"), 0);

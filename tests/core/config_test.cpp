@@ -29,8 +29,10 @@ std::string load_error(const std::string& text) {
 
 TEST(Config, DefaultsNameTheShippedPipeline) {
   const Config config = Config::builtin_default();
-  EXPECT_EQ(config.plugin("/feature/detector").name, "orb");
+  EXPECT_EQ(config.plugin("/feature/detector").name, "agast");
+  EXPECT_EQ(config.plugin("/feature/descriptor").name, "brief");
   EXPECT_EQ(config.plugin("/voting").name, "histogram");
+  EXPECT_EQ(config.plugin("/localiser").name, "visual");
   EXPECT_DOUBLE_EQ(make_matching(config).ratio, 1.0);
   EXPECT_FALSE(make_matching(config).cross_check);
 }

@@ -139,7 +139,8 @@ TEST(Repeat, SlowDownScalesTheProfileTurnWithTheSpeed) {
 
 TEST(Repeat, RefusesAMapTaughtWithAnotherDescriptor) {
   test::TempDir temp;
-  const Map map = teach_path(temp.path() / "map", Config::builtin_default());
+  const Map map = teach_path(temp.path() / "map",
+                             Config::from_json({{"feature", {{"detector", "orb"}}}}, "test config"));
   const Config brief = Config::from_json(
       {{"feature", {{"detector", "agast"}, {"descriptor", "brief"}}}}, "test config");
   const Aligner aligner = make_aligner(brief, test::build_registry());

@@ -14,7 +14,8 @@ namespace {
 namespace fs = std::filesystem;
 
 std::shared_ptr<FeaturePipeline> orb_pipeline() {
-  return make_pipeline(Config::builtin_default(), test::build_registry());
+  return make_pipeline(Config::from_json({{"feature", {{"detector", "orb"}}}}, "test config"),
+                       test::build_registry());
 }
 
 MapWriter new_writer(const fs::path& dir, const FeaturePipeline& pipeline, RobotBackend& robot,
