@@ -30,7 +30,6 @@ using experiments::Offset;
 using experiments::paper_offsets;
 using experiments::world_of;
 
-
 struct Options {
   std::vector<std::string> experiments;
   std::vector<Frontend> frontends;

@@ -36,5 +36,5 @@ grep -Eq '^day,oval,orb,paper,0,1\.(19[5-9]|20[0-9]|21[0-4])$' "$out/offset/robu
 if "$build/bin/bearnav-experiment" robustness --offset 2m --out "$out/bad" > "$out/log.txt" 2>&1; then
   fail "--offset 2m was accepted"
 fi
-grep -q "^.*--offset: expected scenario or one of 1m, 0.9m+0.8m, got '2m'" "$out/log.txt" ||
+grep -qF -- "--offset: expected scenario or one of 1m, 0.9m+0.8m, got '2m'" "$out/log.txt" ||
   fail "--offset 2m: $(cat "$out/log.txt")"
