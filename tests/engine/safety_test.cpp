@@ -19,13 +19,12 @@ using Clock = std::chrono::steady_clock;
 const std::vector<test::FakeRobot::Segment> kStraight = {{0.3, 0.0, 3.0}};
 
 // Config for the simulator's oval with faults and a short path, fast to teach.
-// ORB and the paper's localiser, as when these tests were written: they are about faults and
-// compatibility, which do not depend on the frontend, and ORB's parameters name the cases below.
+// ORB, whose parameters name the compatibility cases below; the localiser is the default one, so
+// that the faults are injected into the loop as it runs out of the box.
 Config sim_config(const nlohmann::json& robot_params, const nlohmann::json& more = {}) {
   nlohmann::json params = robot_params;
   params["path"] = "oval";
   nlohmann::json config = {{"feature", {{"detector", "orb"}}},
-                           {"localiser", "odometry"},
                            {"robot", {{"name", "sim"}, {"params", params}}},
                            {"map", {{"fsync", false}}}};
   if (!more.is_null()) config.merge_patch(more);
