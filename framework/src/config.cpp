@@ -48,9 +48,9 @@ const char* const kDefaultConfig = R"json({
              // Maps that learn (engine.hpp LearningSettings): a vote with min_support inliers
              // making min_confidence of the matches starts the tracked heading error; votes and
              // matches within agree_px of it agree; the track is dropped after lost_steps without
-             // an agreeing vote; ratings within +-max_rating; features rated <= retire_below
-             // leave; a local map holds at most `capacity` views' worth of features and gains at
-             // most max_added of a view's per visit.
+             // an agreeing vote; ratings within +-max_rating; learned features rated <=
+             // retire_below leave (taught ones never do); a local map holds at most `capacity`
+             // views' worth of features and gains at most max_added of a view's per visit.
              "learning": {"enabled": false, "min_support": 20, "min_confidence": 0.6,
                           "agree_px": 6, "lost_steps": 40, "max_rating": 10,
                           "retire_below": -3, "capacity": 2.0, "max_added": 0.25}},

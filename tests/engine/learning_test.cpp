@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <future>
+#include <map>
 #include <stdexcept>
 
 #include "bearnav/engine.hpp"
@@ -87,13 +88,30 @@ TelemetryRecord step_at(std::size_t index, double distance) {
   return step;
 }
 
-// One pass through local map 0, closed by the first step at local map 1.
-void visit(MapLearner& learner, const Sight& sight, double distance) {
-  learner.observe(step_at(0, distance), sight.view, sight.aligned);
-  learner.observe(step_at(1, distance + 0.6), Features{}, AlignResult{});
+// One pass through local map 0, closed by the first step at local map 1; `against_learned` says
+// the vote was against the learned features too.
+void visit(MapLearner& learner, const Sight& sight, double distance, bool against_learned = false) {
+  learner.observe(step_at(0, distance), sight.view, sight.aligned, against_learned);
+  learner.observe(step_at(1, distance + 0.6), Features{}, AlignResult{}, false);
 }
 
-TEST(MapLearner, RatesFeaturesAndAddsWhatTheViewSawShiftedIntoTheMap) {
+// How many of the record's features of `origin` have each rating.
+std::map<float, int> ratings_of(const LearnedLocalMap& record, FeatureOrigin origin) {
+  std::map<float, int> count;
+  for (std::size_t i = 0; i < record.origins.size(); ++i)
+    if (record.origins[i] == origin) ++count[record.ratings[i]];
+  return count;
+}
+
+// Passes through local map 0, each in a traversal of its own.
+void visits(MapLearner& learner, const Sight& sight, int passes, bool against_learned = false) {
+  for (int pass = 0; pass < passes; ++pass) {
+    visit(learner, sight, 2.0 * pass, against_learned);
+    learner.next_traversal();
+  }
+}
+
+TEST(MapLearner, AddsWhatTheViewSawShiftedIntoTheMapAndKeepsTheTaught) {
   test::TempDir temp;
   const Map map = write_map(temp.path() / "map");
   const LocalMap taught = *map.local_map(0);
@@ -108,9 +126,11 @@ TEST(MapLearner, RatesFeaturesAndAddsWhatTheViewSawShiftedIntoTheMap) {
   EXPECT_EQ(record.generation, 1u);
   // The 40 taught features, then at most a quarter of a view's worth of new ones.
   ASSERT_EQ(record.features.keypoints.size(), 50u);
+  // The taught features are kept as they were, unrated.
   for (int i = 0; i < 40; ++i) {
     EXPECT_EQ(record.origins[i], FeatureOrigin::Taught);
-    EXPECT_EQ(record.ratings[i], i < 28 ? 1.f : -1.f) << "feature " << i;
+    EXPECT_EQ(record.ratings[i], 0.f) << "feature " << i;
+    EXPECT_EQ(record.features.keypoints[i].pt, taught.features.keypoints[i].pt);
   }
   for (int i = 40; i < 50; ++i) {
     EXPECT_EQ(record.origins[i], FeatureOrigin::Learned);
@@ -123,37 +143,83 @@ TEST(MapLearner, RatesFeaturesAndAddsWhatTheViewSawShiftedIntoTheMap) {
   }
   // The strongest of the unexplained view features came first.
   EXPECT_GE(record.features.keypoints[40].response, record.features.keypoints[49].response);
-  // The repeat's next traversal sees what was learned.
-  EXPECT_EQ(learner.local_map(0)->features.keypoints.size(), 50u);
-  EXPECT_EQ(Map::load(map.directory()).local_map(0)->features.keypoints.size(), 50u);
+  // The traversal that learned goes on with the taught local map; the next one sees what was
+  // learned, for the votes the taught features leave inconclusive, and so does a later run.
+  EXPECT_EQ(learner.with_learned(0), nullptr);
+  learner.next_traversal();
+  ASSERT_NE(learner.with_learned(0), nullptr);
+  EXPECT_EQ(learner.with_learned(0)->features.keypoints.size(), 50u);
+  EXPECT_EQ(learner.taught(0)->features.keypoints.size(), 40u);
+  const Map reloaded = Map::load(map.directory());
+  EXPECT_EQ(reloaded.local_map(0)->features.keypoints.size(), 50u);
+  MapLearner later(reloaded, LearningSettings{}, {});
+  EXPECT_EQ(later.taught(0)->features.keypoints.size(), 40u);
+  ASSERT_NE(later.with_learned(0), nullptr);
+  EXPECT_EQ(later.with_learned(0)->features.keypoints.size(), 50u);
 }
 
-TEST(MapLearner, FeaturesThatKeepFailingAreRetired) {
+// A local map learned from is not learned from again in the same traversal: the votes of that
+// traversal were against the local map it began with.
+TEST(MapLearner, LearnsFromALocalMapOncePerTraversal) {
+  test::TempDir temp;
+  const Map map = write_map(temp.path() / "map");
+  const Sight sight = sight_of(*map.local_map(0), 0.9);
+  MapLearner learner(map, learning(), {});
+  visit(learner, sight, 0.0);
+  visit(learner, sight, 2.0);
+  learner.next_traversal();
+  visit(learner, sight, 4.0);
+  learner.finish();
+  EXPECT_EQ(read_learned(map.directory()).at(0).generation, 2u);
+}
+
+// Learned features that keep failing leave; taught ones stay, whatever the views show. The first
+// pass learns 10 features, each later one votes against them, does not see them, and learns 10
+// more.
+TEST(MapLearner, LearnedFeaturesThatKeepFailingAreRetiredTaughtOnesStay) {
   test::TempDir temp;
   const Map map = write_map(temp.path() / "map");
   const Sight sight = sight_of(*map.local_map(0), 0.9);
   {
     MapLearner learner(map, learning(), {});
-    for (int pass = 0; pass < 2; ++pass) visit(learner, sight, 2.0 * pass);
+    visits(learner, sight, 1);
+    visits(learner, sight, 1, /*against_learned=*/true);
     learner.finish();
   }
   // A later run goes on from the ratings the map holds.
   const Map reloaded = Map::load(map.directory());
   MapLearner learner(reloaded, learning(), {});
-  visit(learner, sight, 0.0);
+  visits(learner, sight, 2, /*against_learned=*/true);
   learner.finish();
   const LearnedLocalMap record = read_learned(map.directory()).at(0);
-  EXPECT_EQ(record.generation, 3u);
-  int taught = 0;
-  for (std::size_t i = 0; i < record.origins.size(); ++i)
-    if (record.origins[i] == FeatureOrigin::Taught) {
-      ++taught;
-      EXPECT_EQ(record.ratings[i], 3.f);
-    }
-  EXPECT_EQ(taught, 28) << "the 12 taught features no view showed again are gone after 3 visits";
-  const std::size_t count = learner.local_map(0)->features.keypoints.size();
+  EXPECT_EQ(record.generation, 4u);
+  EXPECT_EQ(ratings_of(record, FeatureOrigin::Taught), (std::map<float, int>{{0.f, 40}}))
+      << "12 of them no view showed again, yet they stay, unrated";
+  // The first pass's 10 failed three visits and are gone; the later passes' failed 2, 1 and 0.
+  EXPECT_EQ(ratings_of(record, FeatureOrigin::Learned),
+            (std::map<float, int>{{-2.f, 10}, {-1.f, 10}, {0.f, 10}}));
+  ASSERT_NE(learner.with_learned(0), nullptr);
+  const std::size_t count = learner.with_learned(0)->features.keypoints.size();
   EXPECT_EQ(count, record.features.keypoints.size());
   EXPECT_LE(count, 80u) << "more than `capacity` views' worth of features";
+}
+
+// A learned feature loses rating for a visit that voted against the learned features and did not
+// see it, not for one whose vote the taught features settled.
+TEST(MapLearner, LearnedFeaturesAreRatedWhereTheVoteComparedThem) {
+  test::TempDir temp;
+  const Map map = write_map(temp.path() / "map");
+  const Sight sight = sight_of(*map.local_map(0), 0.9);
+  MapLearner learner(map, learning(), {});
+  visits(learner, sight, 2);
+  visits(learner, sight, 1, /*against_learned=*/true);
+  learner.finish();
+  const LearnedLocalMap record = read_learned(map.directory()).at(0);
+  ASSERT_EQ(record.generation, 3u);
+  // The features the first two visits added were compared once, unseen; the third visit's own
+  // not yet.
+  EXPECT_EQ(ratings_of(record, FeatureOrigin::Learned),
+            (std::map<float, int>{{-1.f, 20}, {0.f, 10}}));
 }
 
 TEST(MapLearner, LearnsNothingFromVotesThatAreNotSure) {
@@ -164,7 +230,8 @@ TEST(MapLearner, LearnsNothingFromVotesThatAreNotSure) {
   visit(learner, sight, 0.0);
   learner.finish();
   EXPECT_TRUE(read_learned(map.directory()).empty());
-  EXPECT_EQ(learner.local_map(0)->features.keypoints.size(), 40u);
+  learner.next_traversal();
+  EXPECT_EQ(learner.with_learned(0), nullptr);
 }
 
 // The control step hands what it learned to the learner's writer and goes on. The first commit is
@@ -191,11 +258,12 @@ TEST(MapLearner, TheStepGoesOnWhileACommitIsHeld) {
     committed.push_back(record.generation);
   });
 
-  visit(learner, sight, 0.0);
+  visits(learner, sight, 1);
   commit_entered.wait();
-  visit(learner, sight, 2.0);
-  // The learned local map is what the repeat steers by at once; the disk has nothing yet.
-  EXPECT_EQ(learner.local_map(0)->features.keypoints.size(), 60u);
+  visits(learner, sight, 1);
+  // The next traversal steers by the learned local map; the disk has nothing yet.
+  ASSERT_NE(learner.with_learned(0), nullptr);
+  EXPECT_EQ(learner.with_learned(0)->features.keypoints.size(), 60u);
   EXPECT_EQ(learner.stats().commits, 0u);
   EXPECT_TRUE(read_learned(map.directory()).empty());
 
@@ -232,7 +300,8 @@ TEST(MapLearner, DisabledItHandsOutTheMapAndWritesNothing) {
   MapLearner learner(map, LearningSettings{}, {});
   visit(learner, sight_of(*map.local_map(0), 0.9), 0.0);
   learner.finish();
-  EXPECT_EQ(learner.local_map(0).get(), map.local_map(0).get());
+  EXPECT_EQ(learner.taught(0).get(), map.local_map(0).get());
+  EXPECT_EQ(learner.with_learned(0), nullptr);
   EXPECT_FALSE(fs::exists(map.directory() / "learned.bin"));
 }
 

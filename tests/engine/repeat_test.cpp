@@ -3,6 +3,7 @@
 #include <fstream>
 
 #include "bearnav/engine.hpp"
+#include "bearnav/learned_map.hpp"
 #include "fake_robot.hpp"
 #include "test_support.hpp"
 
@@ -58,6 +59,40 @@ TEST(Repeat, VisionTurnsARobotThatIsTurnedLeftBackToTheRight) {
   EXPECT_NEAR(first.shift_px, 60.0, 4.0);
   EXPECT_NEAR(first.bearing_rad, -0.15, 0.01);
   EXPECT_LT(first.correction, 0.0);
+  EXPECT_NEAR(run.end.theta, 0.0, 0.02);
+}
+
+// Learned features are a second experience: a vote the taught features leave inconclusive is
+// taken again against all of them. Here every local map's taught features are made unmatchable
+// (their descriptors inverted) and its real ones are recorded as learned, so the robot turned
+// left can only be turned back by the second vote.
+TEST(Repeat, AVoteTheTaughtFeaturesLeaveInconclusiveIsTakenAgainWithTheLearnedOnes) {
+  test::TempDir temp;
+  const fs::path dir = temp.path() / "map";
+  const Map taught = teach_path(dir, Config::builtin_default());
+  {
+    LearnedMapWriter writer(dir, {/*fsync=*/false});
+    for (std::size_t i = 0; i < taught.local_map_count(); ++i) {
+      const Features& real = taught.local_map(i)->features;
+      LearnedLocalMap record;
+      record.index = std::uint32_t(i);
+      record.generation = 1;
+      record.features.info = real.info;
+      record.features.keypoints = real.keypoints;
+      record.features.keypoints.insert(record.features.keypoints.end(), real.keypoints.begin(),
+                                       real.keypoints.end());
+      cv::vconcat(~real.descriptors, real.descriptors, record.features.descriptors);
+      record.ratings.assign(record.features.keypoints.size(), 0.f);
+      record.origins.assign(real.keypoints.size(), FeatureOrigin::Taught);
+      record.origins.resize(record.features.keypoints.size(), FeatureOrigin::Learned);
+      writer.append(record);
+    }
+    writer.commit();
+  }
+  const RepeatRun run = repeat_from(Map::load(dir), {0.0, 0.0, 0.15}, RepeatMode::ProfileAndVision);
+  ASSERT_FALSE(run.steps.empty());
+  ASSERT_TRUE(run.steps.front().conclusive);
+  EXPECT_NEAR(run.steps.front().shift_px, 60.0, 4.0);
   EXPECT_NEAR(run.end.theta, 0.0, 0.02);
 }
 

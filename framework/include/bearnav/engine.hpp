@@ -56,10 +56,11 @@ BEARNAV_API std::string to_string(RepeatMode mode);
 // Maps that learn (off by default): what a repeat sees is folded back into the map it repeats,
 // in learned.bin (maps/FORMAT.md "Version 3"). The learner tracks the heading error on its own:
 // it takes it from a sure vote, carries it forward by the robot's turn against the taught turn,
-// and corrects it with the votes that agree. Each visit of a local map rates every feature by
-// whether some step matched it at the tracked shift; features that keep failing are retired, and
-// what the best view of the visit saw and the local map did not explain is added, shifted into
-// map coordinates. So moved objects, which vote for a consistent but wrong shift, fade out.
+// and corrects it with the votes that agree. What the best view of a visit saw and the local map
+// did not explain is added, shifted into map coordinates, as a second experience that a vote the
+// taught features leave inconclusive is taken again with (MapLearner). A visit whose vote compared
+// the learned features rates each by whether some step matched it at the tracked shift; learned
+// features that keep failing are retired. Taught features are never retired.
 struct LearningSettings {
   bool enabled = false;
   // A vote this sure starts (or restarts) the tracked heading error: at least min_support
@@ -69,7 +70,7 @@ struct LearningSettings {
   double agree_px = 6.0;  // a vote or a match this close to the tracked shift agrees with it
   int lost_steps = 40;    // steps without an agreeing vote after which the track is dropped
   double max_rating = 10.0;    // ratings saturate here, so that an old feature can still fail
-  double retire_below = -3.0;  // a feature rated this low leaves the local map
+  double retire_below = -3.0;  // a learned feature rated this low leaves the local map
   // Features a local map may hold, in views' worth of features (the most a view gave).
   double capacity = 2.0;
   // Features added per visit, as a fraction of a view's.

@@ -13,15 +13,28 @@
 
 namespace bearnav {
 
-// Rates, retires and adds the features of the local maps a repeat visits (LearningSettings), and
-// commits each changed local map to the map folder when the robot leaves it. Disabled, it hands out
-// the map's own local maps and writes nothing. The repeat asks it for every local map, so a
-// traversal sees what the earlier ones learned.
+// Adds to the local maps a repeat visits the features its views saw and the taught features did
+// not explain, rates and retires them (LearningSettings), and commits each changed local map to the
+// map folder when the robot leaves it. Disabled, it writes nothing. The repeat asks it for every
+// local map, so a traversal sees what the earlier ones learned.
+//
+// Learned features are a second experience of the place, consulted only where the taught one
+// cannot settle the vote: taught() hands out the taught features, which the localiser and the
+// first vote of each step use, with_learned() all of them for a second vote where the first was
+// inconclusive. Mixed into every vote, features learned from the robot's own (offset) views of
+// earlier traversals pull it onto those traversals instead of the taught path. Taught features
+// are never retired: the experience that anchors the path is not worn away by a dark scene or
+// another viewpoint. A learned feature is rated by the visits whose vote compared it, and one that
+// keeps failing leaves.
+//
+// What a traversal learns is handed out from the next one on (next_traversal()), not at once: the
+// localiser compares the view with the local maps behind the robot too, and one just learned from
+// the robot's own views would look like where it is now and pull its estimate back. A local map
+// learned from in this traversal is not learned from again before the next.
 //
 // A commit fsyncs, which takes tens of milliseconds against a control period of 100 ms, so the
-// records are committed in order, each atomically, by a thread of the learner's own; the learned
-// local map the repeat steers by is updated at once. A commit that fails stops all later ones and
-// is thrown by the next rethrow_write_failure() or finish().
+// records are committed in order, each atomically, by a thread of the learner's own. A commit that
+// fails stops all later ones and is thrown by the next rethrow_write_failure() or finish().
 class BEARNAV_API MapLearner {
  public:
   // Stores one record durably (appended and committed) before the next is given.
@@ -36,10 +49,17 @@ class BEARNAV_API MapLearner {
   MapLearner& operator=(const MapLearner&) = delete;
 
   bool enabled() const { return settings_.enabled; }
-  std::shared_ptr<const LocalMap> local_map(std::size_t index);
-  // One step's alignment of `view` against local_map(step.map_index); `step` gives the distance
-  // and the odometry heading the tracked heading error is carried forward with.
-  void observe(const TelemetryRecord& step, const Features& view, const AlignResult& aligned);
+  // The taught features of the local map (of a map loaded without learned records: the map's own).
+  std::shared_ptr<const LocalMap> taught(std::size_t index);
+  // All its features, or null where it holds no learned ones.
+  std::shared_ptr<const LocalMap> with_learned(std::size_t index);
+  // One step's alignment of `view` against taught(step.map_index), or against
+  // with_learned(step.map_index) where `against_learned`; `step` gives the distance and the
+  // odometry heading the tracked heading error is carried forward with.
+  void observe(const TelemetryRecord& step, const Features& view, const AlignResult& aligned,
+               bool against_learned);
+  // From now on taught() and with_learned() hand out what was learned so far.
+  void next_traversal();
   // Throws the Error of a commit that failed since the learner began, naming the file.
   void rethrow_write_failure() const;
   // Learns from the visit in progress, waits for every commit, throws a failed one as
@@ -59,7 +79,9 @@ class BEARNAV_API MapLearner {
 
  private:
   struct Entry {
-    std::shared_ptr<const LocalMap> local_map;
+    std::shared_ptr<const LocalMap> local_map;  // with all that was learned
+    // local_map as it was when this traversal began, and its taught features
+    std::shared_ptr<const LocalMap> handed_out, taught;
     std::vector<float> ratings;
     std::vector<FeatureOrigin> origins;
     std::uint32_t generation = 0;
@@ -68,6 +90,7 @@ class BEARNAV_API MapLearner {
   struct Visit {
     std::size_t index = 0;
     std::vector<char> hit;  // per feature of the entry: an inlier of a confident vote
+    bool compared_learned = false;  // a confident vote was against the learned features too
     int sure_steps = 0;  // steps with min_support matches at the tracked shift
     int best_agreeing = 0;
     double best_shift = 0.0;
@@ -85,8 +108,10 @@ class BEARNAV_API MapLearner {
   struct Writer;  // the commit thread and its queue
 
   Entry& entry(std::size_t index);
+  static void hand_out(Entry& e);
   void follow(const TelemetryRecord& step, const VoteResult& vote);
-  void learn(const TelemetryRecord& step, const Features& view, const AlignResult& aligned);
+  void learn(const TelemetryRecord& step, const Features& view, const AlignResult& aligned,
+             bool against_learned);
   void close_visit();
 
   const Map& map_;

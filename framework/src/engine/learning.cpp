@@ -107,10 +107,11 @@ struct MapLearner::Writer {
 MapLearner::MapLearner(const Map& map, const LearningSettings& settings, const RunHooks& hooks,
                        Commit commit)
     : map_(map), settings_(settings), hooks_(hooks) {
+  // Also without learning: which features are taught decides how every repeat votes.
+  stored_ = read_learned(map.directory());
   if (!settings_.enabled) return;
   const CameraInfo& camera = map.manifest().camera;
   px_per_rad_ = camera.horizontal_fov_rad > 0.0 ? camera.width / camera.horizontal_fov_rad : 0.0;
-  stored_ = read_learned(map.directory());
   if (!commit) {
     auto writer = std::make_shared<LearnedMapWriter>(map.directory(), settings_.write);
     commit = [writer](const LearnedLocalMap& record) {
@@ -154,12 +155,46 @@ MapLearner::Entry& MapLearner::entry(std::size_t index) {
     e.ratings.assign(count, 0.f);
     e.origins.assign(count, FeatureOrigin::Taught);
   }
+  hand_out(e);
   return e;
 }
 
-std::shared_ptr<const LocalMap> MapLearner::local_map(std::size_t index) {
-  if (!settings_.enabled) return map_.local_map(index);
-  return entry(index).local_map;
+void MapLearner::hand_out(Entry& e) {
+  if (e.handed_out == e.local_map) return;
+  e.handed_out = e.taught = e.local_map;
+  std::vector<int> taught;
+  for (std::size_t k = 0; k < e.origins.size(); ++k)
+    if (e.origins[k] == FeatureOrigin::Taught) taught.push_back(int(k));
+  if (taught.size() == e.origins.size()) return;
+  auto part = std::make_shared<LocalMap>(*e.local_map);
+  const Features& all = e.local_map->features;
+  part->features.keypoints.clear();
+  part->features.descriptors.create(int(taught.size()), all.descriptors.cols,
+                                    all.descriptors.type());
+  for (std::size_t i = 0; i < taught.size(); ++i) {
+    part->features.keypoints.push_back(all.keypoints[std::size_t(taught[i])]);
+    all.descriptors.row(taught[i]).copyTo(part->features.descriptors.row(int(i)));
+  }
+  e.taught = std::move(part);
+}
+
+// Without learning, a local map that learned nothing is handed out as the map holds it, so an
+// opened map's cache alone decides what stays in memory.
+std::shared_ptr<const LocalMap> MapLearner::taught(std::size_t index) {
+  if (!settings_.enabled && !stored_.count(std::uint32_t(index))) return map_.local_map(index);
+  return entry(index).taught;
+}
+
+std::shared_ptr<const LocalMap> MapLearner::with_learned(std::size_t index) {
+  if (!settings_.enabled && !stored_.count(std::uint32_t(index))) return nullptr;
+  const Entry& e = entry(index);
+  return e.taught == e.handed_out ? nullptr : e.handed_out;
+}
+
+void MapLearner::next_traversal() {
+  if (!settings_.enabled) return;
+  close_visit();
+  for (auto& [index, e] : entries_) hand_out(e);
 }
 
 // A scene shifted right (positive shift) means the robot turned left of the taught heading, so
@@ -187,18 +222,20 @@ void MapLearner::follow(const TelemetryRecord& step, const VoteResult& vote) {
 }
 
 void MapLearner::observe(const TelemetryRecord& step, const Features& view,
-                         const AlignResult& aligned) {
+                         const AlignResult& aligned, bool against_learned) {
   if (!settings_.enabled) return;
   const auto start = std::chrono::steady_clock::now();
-  learn(step, view, aligned);
+  learn(step, view, aligned, against_learned);
   stats_.observe_ms_max = std::max(stats_.observe_ms_max, milliseconds_since(start));
 }
 
 void MapLearner::learn(const TelemetryRecord& step, const Features& view,
-                       const AlignResult& aligned) {
+                       const AlignResult& aligned, bool against_learned) {
   const std::size_t index = step.map_index;
   if (visit_ && visit_->index != index) close_visit();
   Entry& e = entry(index);
+  follow(step, aligned.vote);
+  if (e.handed_out != e.local_map) return;  // `aligned` is against what this traversal began with
   if (!visit_) {
     Visit visit;  // not emplace(): clang 14 deems a nested struct with member initialisers
                   // not default-constructible inside its enclosing class
@@ -207,7 +244,6 @@ void MapLearner::learn(const TelemetryRecord& step, const Features& view,
     visit_ = std::move(visit);
   }
   view_size_ = std::max(view_size_, view.keypoints.size());
-  follow(step, aligned.vote);
   if (!track_) return;
   const double shift = track_->shift_px;
   std::vector<std::size_t> agreeing;
@@ -218,6 +254,7 @@ void MapLearner::learn(const TelemetryRecord& step, const Features& view,
   }
   if (agreeing.size() < std::size_t(settings_.min_support)) return;
   ++visit_->sure_steps;
+  visit_->compared_learned |= against_learned;
   const auto map_index = index_by_position(e.local_map->features);
   for (const std::size_t m : agreeing)
     if (const auto found = map_index.find(position_key(aligned.matches[m].map_point));
@@ -247,7 +284,12 @@ void MapLearner::close_visit() {
   const float top = float(settings_.max_rating);
   std::vector<std::size_t> kept;
   for (std::size_t k = 0; k < e.ratings.size(); ++k) {
-    e.ratings[k] = std::clamp(e.ratings[k] + (visit.hit[k] ? 1.f : -1.f), -top, top);
+    if (e.origins[k] == FeatureOrigin::Taught) {
+      kept.push_back(k);
+      continue;
+    }
+    if (visit.compared_learned)
+      e.ratings[k] = std::clamp(e.ratings[k] + (visit.hit[k] ? 1.f : -1.f), -top, top);
     if (e.ratings[k] > float(settings_.retire_below)) kept.push_back(k);
   }
 

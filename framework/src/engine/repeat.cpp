@@ -52,12 +52,12 @@ double profile_angular(const Map& map, double distance, const ProfileEntry& here
   return here.linear * profile_turn(map.profile(), distance, distance + ahead) / ahead;
 }
 
-// The localiser reads the local maps the repeat steers by, learned features included.
+// The localiser reads the taught features of the local maps the repeat steers by.
 class LearnerLocalMaps final : public LocalMapSource {
  public:
   explicit LearnerLocalMaps(MapLearner& learner) : learner_(learner) {}
   std::shared_ptr<const LocalMap> local_map(std::size_t index) const override {
-    return learner_.local_map(index);
+    return learner_.taught(index);
   }
 
  private:
@@ -134,6 +134,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
       while (distance >= length && record.traversal < settings.traversals) {
         result.loops.push_back({record.traversal, now - run_start, odometry.pose, ground_truth});
         ++record.traversal;
+        learner.next_traversal();
         traversal_start += length;
         distance -= length;
       }
@@ -178,15 +179,24 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
       if (use_vision) {
         // An opened map reads the local maps ahead on its own thread, so the step finds them read.
         map.prefetch(distance);
-        local_map = learner.local_map(record.map_index);
-        snapshot.local_map = local_map.get();
+        local_map = learner.taught(record.map_index);
+        bool against_learned = false;
         if (record.camera_fresh) {
           // The localiser read its local maps from the learner too, so its alignment is this one.
           aligned = at.aligned ? std::move(*at.aligned)
-                               : aligner.align(snapshot.local_map->features, view, image_size);
+                               : aligner.align(local_map->features, view, image_size);
+          if (!aligned.vote.conclusive)
+            if (auto with_learned = learner.with_learned(record.map_index)) {
+              AlignResult second = aligner.align(with_learned->features, view, image_size);
+              if (second.vote.conclusive) {
+                aligned = std::move(second);
+                local_map = std::move(with_learned);
+                against_learned = true;
+              }
+            }
           snapshot.view = &view;
           snapshot.aligned = &aligned;
-          learner.observe(record, view, aligned);
+          learner.observe(record, view, aligned, against_learned);
           record.features = static_cast<int>(view.keypoints.size());
           record.matches = static_cast<int>(aligned.matches.size());
           record.votes = aligned.vote.support;
@@ -198,6 +208,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
                                            -settings.max_correction, settings.max_correction);
           }
         }
+        snapshot.local_map = local_map.get();
       }
 
       const ProfileEntry& profile = map.profile_at(distance);
