@@ -47,15 +47,16 @@ LearningSettings learning() {
 
 // A view of local map 0 from a robot turned so that the scene moved 10 px right: its first 28
 // features are seen again, 12 new ones are seen instead of the other 12, and 4 of those are
-// matched wrongly to taught features (at another shift). `confidence` is what the vote reports.
+// matched wrongly to taught features (at another shift). `confidence` is what the vote reports;
+// `fresh_seed` places the new ones.
 struct Sight {
   Features view;
   AlignResult aligned;
 };
-Sight sight_of(const LocalMap& taught, double confidence) {
+Sight sight_of(const LocalMap& taught, double confidence, std::uint64_t fresh_seed = 99) {
   constexpr float kShift = 10.f;
   Sight s;
-  const Features fresh = test::random_features(12, 99, 40, 240);
+  const Features fresh = test::random_features(12, fresh_seed, 40, 240);
   s.view.info = taught.features.info;
   s.view.descriptors.create(40, 32, CV_8U);
   for (int i = 0; i < 40; ++i) {
@@ -103,10 +104,12 @@ std::map<float, int> ratings_of(const LearnedLocalMap& record, FeatureOrigin ori
   return count;
 }
 
-// Passes through local map 0, each in a traversal of its own.
-void visits(MapLearner& learner, const Sight& sight, int passes, bool against_learned = false) {
+// Passes through local map 0, each in a traversal of its own, each seeing new features of its
+// own (fresh seeds from `first_seed` on).
+void visits(MapLearner& learner, const LocalMap& taught, int passes, bool against_learned,
+            std::uint64_t first_seed) {
   for (int pass = 0; pass < passes; ++pass) {
-    visit(learner, sight, 2.0 * pass, against_learned);
+    visit(learner, sight_of(taught, 0.9, first_seed + pass), 2.0 * pass, against_learned);
     learner.next_traversal();
   }
 }
@@ -168,7 +171,7 @@ TEST(MapLearner, LearnsFromALocalMapOncePerTraversal) {
   visit(learner, sight, 0.0);
   visit(learner, sight, 2.0);
   learner.next_traversal();
-  visit(learner, sight, 4.0);
+  visit(learner, sight_of(*map.local_map(0), 0.9, 100), 4.0);
   learner.finish();
   EXPECT_EQ(read_learned(map.directory()).at(0).generation, 2u);
 }
@@ -179,17 +182,17 @@ TEST(MapLearner, LearnsFromALocalMapOncePerTraversal) {
 TEST(MapLearner, LearnedFeaturesThatKeepFailingAreRetiredTaughtOnesStay) {
   test::TempDir temp;
   const Map map = write_map(temp.path() / "map");
-  const Sight sight = sight_of(*map.local_map(0), 0.9);
+  const LocalMap taught = *map.local_map(0);
   {
     MapLearner learner(map, learning(), {});
-    visits(learner, sight, 1);
-    visits(learner, sight, 1, /*against_learned=*/true);
+    visits(learner, taught, 1, false, 99);
+    visits(learner, taught, 1, /*against_learned=*/true, 100);
     learner.finish();
   }
   // A later run goes on from the ratings the map holds.
   const Map reloaded = Map::load(map.directory());
   MapLearner learner(reloaded, learning(), {});
-  visits(learner, sight, 2, /*against_learned=*/true);
+  visits(learner, taught, 2, /*against_learned=*/true, 101);
   learner.finish();
   const LearnedLocalMap record = read_learned(map.directory()).at(0);
   EXPECT_EQ(record.generation, 4u);
@@ -209,17 +212,35 @@ TEST(MapLearner, LearnedFeaturesThatKeepFailingAreRetiredTaughtOnesStay) {
 TEST(MapLearner, LearnedFeaturesAreRatedWhereTheVoteComparedThem) {
   test::TempDir temp;
   const Map map = write_map(temp.path() / "map");
-  const Sight sight = sight_of(*map.local_map(0), 0.9);
+  const LocalMap taught = *map.local_map(0);
   MapLearner learner(map, learning(), {});
-  visits(learner, sight, 2);
-  visits(learner, sight, 1, /*against_learned=*/true);
+  visits(learner, taught, 2, false, 99);
+  visits(learner, taught, 1, /*against_learned=*/true, 101);
   learner.finish();
   const LearnedLocalMap record = read_learned(map.directory()).at(0);
   ASSERT_EQ(record.generation, 3u);
-  // The features the first two visits added were compared once, unseen; the third visit's own
-  // not yet.
+  // The first two visits' features were compared once, unseen; the third visit's own not yet.
   EXPECT_EQ(ratings_of(record, FeatureOrigin::Learned),
             (std::map<float, int>{{-1.f, 20}, {0.f, 10}}));
+}
+
+// The same view again adds only what it saw and was not learned yet: a vote that left the learned
+// features out explains none of the view's features by them, and learning them again would make
+// twins that count twice in every vote. A visit that changes nothing commits nothing.
+TEST(MapLearner, APlaceLearnedAlreadyIsNotLearnedAgain) {
+  test::TempDir temp;
+  const Map map = write_map(temp.path() / "map");
+  const LocalMap taught = *map.local_map(0);
+  MapLearner learner(map, learning(), {});
+  std::vector<std::size_t> sizes;
+  for (int pass = 0; pass < 3; ++pass) {
+    visits(learner, taught, 1, false, 99);
+    sizes.push_back(learner.with_learned(0)->features.keypoints.size());
+  }
+  learner.finish();
+  // 10 of the 12 new features (a quarter of a view's worth), then the other 2, then none.
+  EXPECT_EQ(sizes, (std::vector<std::size_t>{50, 52, 52}));
+  EXPECT_EQ(read_learned(map.directory()).at(0).generation, 2u);
 }
 
 TEST(MapLearner, LearnsNothingFromVotesThatAreNotSure) {
@@ -241,7 +262,7 @@ TEST(MapLearner, LearnsNothingFromVotesThatAreNotSure) {
 TEST(MapLearner, TheStepGoesOnWhileACommitIsHeld) {
   test::TempDir temp;
   const Map map = write_map(temp.path() / "map");
-  const Sight sight = sight_of(*map.local_map(0), 0.9);
+  const LocalMap taught = *map.local_map(0);
   std::promise<void> entered, release;
   std::future<void> commit_entered = entered.get_future();
   std::shared_future<void> released = release.get_future().share();
@@ -258,9 +279,9 @@ TEST(MapLearner, TheStepGoesOnWhileACommitIsHeld) {
     committed.push_back(record.generation);
   });
 
-  visits(learner, sight, 1);
+  visits(learner, taught, 1, false, 99);
   commit_entered.wait();
-  visits(learner, sight, 1);
+  visits(learner, taught, 1, false, 100);
   // The next traversal steers by the learned local map; the disk has nothing yet.
   ASSERT_NE(learner.with_learned(0), nullptr);
   EXPECT_EQ(learner.with_learned(0)->features.keypoints.size(), 60u);

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <thread>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "../map/map_records.hpp"
 
@@ -22,6 +23,9 @@ std::unordered_map<std::uint64_t, std::size_t> index_by_position(const Features&
     index.emplace(position_key(features.keypoints[i].pt), i);
   return index;
 }
+
+// px: a learned feature this close to a candidate's place makes it a twin.
+constexpr float kTwinPx = 2.f;
 
 double milliseconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
@@ -294,12 +298,30 @@ void MapLearner::close_visit() {
   }
 
   // What the best view saw that the local map did not explain, moved to where the local map
-  // would have it (the tracked shift taken off), strongest first, while there is room.
+  // would have it (the tracked shift taken off), strongest first, while there is room. A vote that
+  // left the learned features out explains none of the view's features by them, so a place where
+  // a feature was learned already is not learned again: twins would count twice in every vote.
+  const auto cell = [](float x, float y) {
+    return (std::uint64_t(std::uint32_t(std::lround(x / kTwinPx))) << 32) |
+           std::uint32_t(std::lround(y / kTwinPx));
+  };
+  std::unordered_set<std::uint64_t> learned_cells;
+  for (const std::size_t k : kept)
+    if (e.origins[k] == FeatureOrigin::Learned)
+      learned_cells.insert(cell(old.keypoints[k].pt.x, old.keypoints[k].pt.y));
+  const auto near_learned = [&](float x, float y) {
+    for (const float dx : {-kTwinPx, 0.f, kTwinPx})
+      for (const float dy : {-kTwinPx, 0.f, kTwinPx})
+        if (learned_cells.count(cell(x + dx, y + dy))) return true;
+    return false;
+  };
   const int width = map_.manifest().camera.width;
   std::vector<std::size_t> candidates;
   for (std::size_t j = 0; j < visit.best_view.keypoints.size(); ++j) {
     const float x = visit.best_view.keypoints[j].pt.x - float(visit.best_shift);
-    if (!visit.best_view_explained[j] && x >= 0.f && (width <= 0 || x < float(width)))
+    const float y = visit.best_view.keypoints[j].pt.y;
+    if (!visit.best_view_explained[j] && x >= 0.f && (width <= 0 || x < float(width)) &&
+        !near_learned(x, y))
       candidates.push_back(j);
   }
   std::sort(candidates.begin(), candidates.end(), [&](std::size_t a, std::size_t b) {
@@ -310,6 +332,9 @@ void MapLearner::close_visit() {
   const std::size_t added = std::min({candidates.size(), room,
                                       std::size_t(settings_.max_added * double(view_size_))});
 
+  // A visit that compared no learned feature rated none, and the taught ones are not rated: with
+  // nothing added the local map is as it was.
+  if (added == 0 && !visit.compared_learned) return;
   const std::size_t count = kept.size() + added;
   LearnedLocalMap record;
   record.index = std::uint32_t(visit.index);
