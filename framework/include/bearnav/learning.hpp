@@ -15,8 +15,9 @@ namespace bearnav {
 
 // Adds to the local maps a repeat visits the features its views saw that the vote did not explain
 // and that no learned feature stands at already, rates and retires them (LearningSettings), and
-// commits each changed local map to the map folder when the robot leaves it. Disabled, it writes nothing. The repeat asks it for every
-// local map, so a traversal sees what the earlier ones learned.
+// commits each changed local map to the map folder when the robot leaves it. Disabled, it writes
+// nothing. The repeat asks it for every local map, so a traversal sees what the earlier ones
+// learned.
 //
 // Learned features are a second experience of the place, consulted only where the taught one
 // cannot settle the vote: taught() hands out the taught features, which the localiser and the

@@ -166,18 +166,18 @@ MapLearner::Entry& MapLearner::entry(std::size_t index) {
 void MapLearner::hand_out(Entry& e) {
   if (e.handed_out == e.local_map) return;
   e.handed_out = e.taught = e.local_map;
-  std::vector<int> taught;
+  std::vector<int> taught_rows;
   for (std::size_t k = 0; k < e.origins.size(); ++k)
-    if (e.origins[k] == FeatureOrigin::Taught) taught.push_back(int(k));
-  if (taught.size() == e.origins.size()) return;
+    if (e.origins[k] == FeatureOrigin::Taught) taught_rows.push_back(int(k));
+  if (taught_rows.size() == e.origins.size()) return;
   auto part = std::make_shared<LocalMap>(*e.local_map);
   const Features& all = e.local_map->features;
   part->features.keypoints.clear();
-  part->features.descriptors.create(int(taught.size()), all.descriptors.cols,
+  part->features.descriptors.create(int(taught_rows.size()), all.descriptors.cols,
                                     all.descriptors.type());
-  for (std::size_t i = 0; i < taught.size(); ++i) {
-    part->features.keypoints.push_back(all.keypoints[std::size_t(taught[i])]);
-    all.descriptors.row(taught[i]).copyTo(part->features.descriptors.row(int(i)));
+  for (std::size_t i = 0; i < taught_rows.size(); ++i) {
+    part->features.keypoints.push_back(all.keypoints[std::size_t(taught_rows[i])]);
+    all.descriptors.row(taught_rows[i]).copyTo(part->features.descriptors.row(int(i)));
   }
   e.taught = std::move(part);
 }
