@@ -81,6 +81,13 @@ TEST(LearnedMap, ACommittedRecordReplacesTheTaughtFeaturesOfItsLocalMap) {
     expect_same_features(map.local_map(0)->features, taught.local_map(0)->features);
     EXPECT_EQ(map.local_map(1)->distance, taught.local_map(1)->distance);
     EXPECT_EQ(map.manifest().format_version, 3);
+    // What the record says of the features, handed out by the map read with it.
+    ASSERT_NE(map.learned(1), nullptr);
+    EXPECT_EQ(map.learned(1)->generation, 5u);
+    EXPECT_EQ(map.learned(1)->ratings, record.ratings);
+    EXPECT_EQ(map.learned(1)->origins, record.origins);
+    EXPECT_EQ(map.learned(0), nullptr);
+    EXPECT_EQ(map.learned(kLocalMaps), nullptr);
   }
   const auto learned = read_learned(dir);
   ASSERT_EQ(learned.size(), 1u);

@@ -14,15 +14,10 @@
 
 namespace bearnav {
 
-enum class FeatureOrigin : std::uint8_t { Taught = 0, Learned = 1 };
-
-struct LearnedLocalMap {
-  std::uint32_t index = 0;       // of the local map in local_maps.bin
-  std::uint32_t generation = 0;  // updates of this local map so far (1 for the first)
+// One record of learned.bin: a local map's whole new feature set with its LearnedState.
+struct LearnedLocalMap : LearnedState {
+  std::uint32_t index = 0;  // of the local map in local_maps.bin
   Features features;
-  // One per feature: inliers of confident votes raise it, visits where it failed lower it.
-  std::vector<float> ratings;
-  std::vector<FeatureOrigin> origins;
 };
 
 // The last committed record of each local map, every record's frame and CRC checked; an empty

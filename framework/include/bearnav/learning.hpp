@@ -119,7 +119,6 @@ class BEARNAV_API MapLearner {
   LearningSettings settings_;
   RunHooks hooks_;
   std::unique_ptr<Writer> writer_;
-  std::map<std::uint32_t, LearnedLocalMap> stored_;  // what the map held when the run began
   std::map<std::size_t, Entry> entries_;
   std::optional<Visit> visit_;
   std::optional<Track> track_;

@@ -2,6 +2,7 @@
 #include <cstdint>
 #include <cstddef>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -41,6 +42,17 @@ struct LocalMap {
   std::optional<Pose2D> ground_truth;
   Features features;
   cv::Mat thumbnail;  // small 8-bit greyscale image for display; may be empty
+};
+
+enum class FeatureOrigin : std::uint8_t { Taught = 0, Learned = 1 };
+
+// What repeats learned about one local map: the last committed record of learned.bin for it
+// (maps/FORMAT.md "Version 3"), less the features, which are the local map's own.
+struct LearnedState {
+  std::uint32_t generation = 0;  // updates of this local map so far (1 for the first)
+  // One per feature: inliers of confident votes raise it, visits where it failed lower it.
+  std::vector<float> ratings;
+  std::vector<FeatureOrigin> origins;
 };
 
 // What the map was made with. Repeating needs the same descriptor, so it is recorded exactly.
@@ -137,6 +149,9 @@ class BEARNAV_API Map {
   const ProfileEntry& profile_at(double distance) const;
   // Index of the local map whose distance is closest to `distance`.
   std::size_t nearest_local_map(double distance) const;
+  // What repeats learned about local map `index`, read with the map (by load() and open()
+  // alike); null where they learned nothing.
+  const LearnedState* learned(std::size_t index) const;
 
   // Throws Error, naming the map folder, when `pipeline` computes descriptors that cannot be
   // compared with the map's (another descriptor plugin, type, length or norm).
@@ -153,6 +168,7 @@ class BEARNAV_API Map {
   std::vector<ProfileEntry> profile_;
   std::vector<LocalMap> local_maps_;
   std::vector<double> distances_;  // of each local map, either way the map was read
+  std::map<std::uint32_t, LearnedState> learned_;
   struct Lazy;
   std::shared_ptr<Lazy> lazy_;  // set when opened lazily; shared by copies of the map
 };

@@ -111,8 +111,6 @@ struct MapLearner::Writer {
 MapLearner::MapLearner(const Map& map, const LearningSettings& settings, const RunHooks& hooks,
                        Commit commit)
     : map_(map), settings_(settings), hooks_(hooks) {
-  // Also without learning: which features are taught decides how every repeat votes.
-  stored_ = read_learned(map.directory());
   if (!settings_.enabled) return;
   const CameraInfo& camera = map.manifest().camera;
   px_per_rad_ = camera.horizontal_fov_rad > 0.0 ? camera.width / camera.horizontal_fov_rad : 0.0;
@@ -150,11 +148,10 @@ MapLearner::Entry& MapLearner::entry(std::size_t index) {
   Entry& e = entries_[index];
   e.local_map = map_.local_map(index);
   const std::size_t count = e.local_map->features.keypoints.size();
-  if (const auto stored = stored_.find(std::uint32_t(index));
-      stored != stored_.end() && stored->second.ratings.size() == count) {
-    e.ratings = stored->second.ratings;
-    e.origins = stored->second.origins;
-    e.generation = stored->second.generation;
+  if (const LearnedState* stored = map_.learned(index); stored && stored->ratings.size() == count) {
+    e.ratings = stored->ratings;
+    e.origins = stored->origins;
+    e.generation = stored->generation;
   } else {
     e.ratings.assign(count, 0.f);
     e.origins.assign(count, FeatureOrigin::Taught);
@@ -185,12 +182,12 @@ void MapLearner::hand_out(Entry& e) {
 // Without learning, a local map that learned nothing is handed out as the map holds it, so an
 // opened map's cache alone decides what stays in memory.
 std::shared_ptr<const LocalMap> MapLearner::taught(std::size_t index) {
-  if (!settings_.enabled && !stored_.count(std::uint32_t(index))) return map_.local_map(index);
+  if (!settings_.enabled && !map_.learned(index)) return map_.local_map(index);
   return entry(index).taught;
 }
 
 std::shared_ptr<const LocalMap> MapLearner::with_learned(std::size_t index) {
-  if (!settings_.enabled && !stored_.count(std::uint32_t(index))) return nullptr;
+  if (!settings_.enabled && !map_.learned(index)) return nullptr;
   const Entry& e = entry(index);
   return e.taught == e.handed_out ? nullptr : e.handed_out;
 }

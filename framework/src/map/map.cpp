@@ -416,6 +416,15 @@ std::string describe(const std::string& name, const DescriptorInfo& info) {
          std::to_string(info.length) + ", " + norm_name(info.norm) + ")";
 }
 
+// What each record says of its local map's features, kept beside them.
+std::map<std::uint32_t, LearnedState> states_of(
+    const std::map<std::uint32_t, LearnedLocalMap>& records) {
+  std::map<std::uint32_t, LearnedState> states;
+  for (const auto& [index, record] : records)
+    states.emplace(index, static_cast<const LearnedState&>(record));
+  return states;
+}
+
 }  // namespace
 
 Map Map::load(const std::filesystem::path& directory) {
@@ -433,8 +442,9 @@ Map Map::load(const std::filesystem::path& directory) {
       detail::kLocalMapsMagic,
       [&](detail::ByteReader& reader) { return detail::decode_local_map(reader, descriptor); });
   map.local_maps_ = assemble_local_maps(decoded, descriptor, local_maps_file);
-  for (const auto& [index, learned] : detail::read_learned(directory, contents))
-    detail::apply_learned(map.local_maps_[index], learned);
+  const auto learned = detail::read_learned(directory, contents);
+  for (const auto& [index, record] : learned) detail::apply_learned(map.local_maps_[index], record);
+  map.learned_ = states_of(learned);
   map.distances_ = distances_of(map.local_maps_);
   check_increasing(map.distances_, local_maps_file, "local map");
   if (contents.index)
@@ -629,6 +639,7 @@ Map Map::open(const std::filesystem::path& directory, LazyOptions options) {
   // for its sensors.
   if (!lazy->spans.empty()) lazy->wanted = 0;
   lazy->learned = detail::read_learned(directory, contents);
+  map.learned_ = states_of(lazy->learned);
   lazy->thread = std::thread([raw = lazy.get()] { raw->run(); });
   map.lazy_ = std::move(lazy);
   return map;
@@ -672,6 +683,11 @@ const ProfileEntry& Map::profile_at(double distance) const {
   auto after = std::upper_bound(profile_.begin(), profile_.end(), distance,
                                 [](double d, const ProfileEntry& e) { return d < e.distance; });
   return after == profile_.begin() ? profile_.front() : *std::prev(after);
+}
+
+const LearnedState* Map::learned(std::size_t index) const {
+  const auto found = learned_.find(std::uint32_t(index));
+  return found == learned_.end() || found->first != index ? nullptr : &found->second;
 }
 
 std::size_t Map::nearest_local_map(double distance) const {
@@ -764,10 +780,12 @@ MapSummary summarise(const std::filesystem::path& directory) {
   if (!map.local_maps().empty()) summary.mean_features = double(total) / map.local_maps().size();
   const detail::ManifestContents contents = detail::read_manifest(directory);
   if (contents.learned) summary.learned_records = contents.learned->records;
-  for (const auto& [index, learned] : detail::read_learned(directory, contents)) {
+  for (std::size_t index = 0; index < map.local_map_count(); ++index) {
+    const LearnedState* learned = map.learned(index);
+    if (!learned) continue;
     ++summary.learned_local_maps;
-    summary.learned_generations = std::max<std::size_t>(summary.learned_generations, learned.generation);
-    for (const FeatureOrigin origin : learned.origins)
+    summary.learned_generations = std::max<std::size_t>(summary.learned_generations, learned->generation);
+    for (const FeatureOrigin origin : learned->origins)
       summary.learned_features += origin == FeatureOrigin::Learned ? 1 : 0;
   }
   for (const auto& entry : std::filesystem::directory_iterator(directory))
