@@ -7,10 +7,11 @@
 namespace bearnav {
 
 // Raised whenever the layout of PluginDescriptor, of any plugin interface or of a framework class
-// a plugin may hold by value changes (5: a Map keeps what repeats learned, and the replay robot
-// holds Maps). A plugin built against another value is refused at load time instead of crashing
-// later. Types of other libraries cross the boundary too (cv::Mat, nlohmann::json, std::string), so
-// PluginBuild records their versions as the plugin saw them at compile time.
+// a plugin uses changes (5: a Map keeps what repeats learned; localisers read the Map of
+// LocaliserInput, the replay robot holds Maps). A plugin built against another value is refused
+// at load time instead of crashing later. Types of other libraries cross the boundary too
+// (cv::Mat, nlohmann::json, std::string), so PluginBuild records their versions as the plugin saw
+// them at compile time.
 inline constexpr int kPluginAbiVersion = 5;
 
 enum class PluginKind { Feature, Voting, Robot, Localiser };
