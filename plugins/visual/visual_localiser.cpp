@@ -92,11 +92,13 @@ class VisualLocaliser final : public bearnav::Localiser {
       at.map_index = map.nearest_local_map(in.distance + correction_);
     }
     at.correction = correction_;
+    at.replay_pace = replay_pace_;
     return at;
   }
 
   void reset() override {
     correction_ = offset_ = rate_ = travelled_total_ = 0.0;
+    replay_pace_ = 1.0;
     p_oo_ = initial_sigma_ * initial_sigma_;
     p_or_ = 0.0;
     p_rr_ = max_scale_error_ * max_scale_error_;
@@ -134,10 +136,21 @@ class VisualLocaliser final : public bearnav::Localiser {
   }
 
   // The correction the repeat uses follows the filter's offset at a bounded rate per metre, so a
-  // filter update never makes the replayed profile jump.
+  // filter update never makes the replayed profile jump. While it takes up a gap wider than one
+  // accepted measurement can open (a start behind the taught one, found by a run of them), the
+  // repeat replays the profile at another pace than the robot covers the path, which grows by
+  // 1 + rate_ per odometric metre. A narrower gap may be a wrong measurement's, and turning by
+  // the profile's pace there steers by it: on the oval at night, with learning, a gap of a
+  // measurement's error (0.1 m) already raised the worst loop end from 0.162 to 0.269 m.
   void follow(double travelled) {
     const double step = max_rate_ * travelled;
-    correction_ += std::clamp(offset_ - correction_, -step, step);
+    const double gap = offset_ - correction_;
+    const double moved = std::clamp(gap, -step, step);
+    correction_ += moved;
+    if (travelled > 0.0)
+      replay_pace_ = std::abs(gap) > kGate * measurement_sigma_
+                         ? (1.0 + moved / travelled) / (1.0 + rate_)
+                         : 1.0;
   }
 
   struct Measurement {
@@ -297,6 +310,7 @@ class VisualLocaliser final : public bearnav::Localiser {
   static constexpr double kInlierBandsPx[] = {6.0, 3.0, 2.0, 1.5};
   static constexpr double kGate = 3.0;  // standard deviations an accepted measurement may be off
   double correction_ = 0.0;
+  double replay_pace_ = 1.0;
   double offset_ = 0.0, rate_ = 0.0;
   double p_oo_ = 0.0, p_or_ = 0.0, p_rr_ = 0.0;
   std::optional<double> last_distance_;
@@ -310,7 +324,7 @@ const bearnav::PluginDescriptor descriptor{
     bearnav::kPluginAbiVersion,
     "visual",
     bearnav::PluginKind::Localiser,
-    "1.1.0",
+    "1.2.0",
     "aligns the view with the neighbouring local maps, measures its place between them by "
     "parallax, and corrects the odometric distance toward it, smoothly and within bounds",
     R"({

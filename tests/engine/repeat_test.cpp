@@ -172,6 +172,48 @@ TEST(Repeat, SlowDownScalesTheProfileTurnWithTheSpeed) {
   EXPECT_NEAR(ends[1], ends[0], 0.03);
 }
 
+// A localiser sure that the robot is `limit` metres behind the taught place, which it takes up
+// at `rate` metres per metre driven: it holds the replayed profile back meanwhile.
+class HoldingBack final : public Localiser {
+ public:
+  HoldingBack(double rate, double limit) : rate_(rate), limit_(limit) {}
+  Localisation localise(const LocaliserInput& in) override {
+    Localisation at;
+    at.correction = std::max(limit_, -rate_ * in.distance);
+    at.replay_pace = at.correction > limit_ ? 1.0 - rate_ : 1.0;
+    at.map_index = in.map->nearest_local_map(in.distance + at.correction);
+    return at;
+  }
+  void reset() override {}
+
+ private:
+  double rate_, limit_;
+};
+
+TEST(Repeat, AProfileHeldBackByTheLocaliserStillTurnsTheTaughtAngle) {
+  // A straight, a quarter circle of radius 1 m and a straight. The correction holds the profile
+  // back at half the pace until 0.8 m behind, so the first 0.6 m of the curve replay at half
+  // pace: the robot still turns the taught 90 degrees.
+  const std::vector<test::FakeRobot::Segment> corner = {
+      {0.2, 0.0, 0.2}, {0.2, 0.2, 0.5 * M_PI}, {0.2, 0.0, 1.0}};
+  test::TempDir temp;
+  const Map map = teach_path(temp.path() / "corner", Config::builtin_default(), corner);
+  for (const double hold : {0.0, 0.5}) {
+    test::FakeRobot robot(corner);
+    RepeatSettings settings;
+    settings.mode = RepeatMode::ProfileOnly;
+    settings.localiser = std::make_shared<HoldingBack>(hold, -0.8);
+    std::vector<TelemetryRecord> steps;
+    RunHooks hooks;
+    hooks.on_step = [&](const StepSnapshot& step) { steps.push_back(*step.record); };
+    repeat(robot, make_aligner(Config::builtin_default(), test::build_registry()), map, settings,
+           hooks);
+    ASSERT_FALSE(steps.empty());
+    EXPECT_NEAR(steps.back().distance_correction, hold > 0.0 ? -0.8 : 0.0, 1e-9) << "hold " << hold;
+    EXPECT_NEAR(robot.ground_truth()->theta, 0.5 * M_PI, 0.03) << "hold " << hold;
+  }
+}
+
 TEST(Repeat, RefusesAMapTaughtWithAnotherDescriptor) {
   test::TempDir temp;
   const Map map = teach_path(temp.path() / "map",

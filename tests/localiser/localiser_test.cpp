@@ -76,11 +76,16 @@ TEST_F(Localisers, VisualRecoversAKnownOffsetSmoothly) {
   // The robot is really at local map i while its odometry says 0.6 m less (it started 0.6 m
   // ahead of where it thinks): the correction must reach +0.6 m.
   const double offset = 0.6;
-  double previous = 0.0, previous_distance = 0.0;
+  // While it takes up that offset the profile replays faster than the robot covers the path,
+  // and at the path's pace again once the correction has caught up with the estimate.
+  double previous = 0.0, previous_distance = 0.0, fastest_pace = 0.0, last_pace = 0.0;
   bool first = true;
   for (std::size_t i = 4; i + 3 < map_->local_map_count(); ++i) {
     const double distance = map_->local_maps()[i].distance - offset;
     const Localisation at = visual->localise(input(distance, &view_at(i)));
+    EXPECT_GE(at.replay_pace, 1.0) << "the profile was held back at local map " << i;
+    fastest_pace = std::max(fastest_pace, at.replay_pace);
+    last_pace = at.replay_pace;
     EXPECT_GE(at.maps_compared, 3);
     if (!first)
       EXPECT_LE(std::abs(at.correction - previous), max_rate * (distance - previous_distance) + 1e-9)
@@ -92,6 +97,9 @@ TEST_F(Localisers, VisualRecoversAKnownOffsetSmoothly) {
     first = false;
   }
   EXPECT_NEAR(previous, offset, 0.1);
+  // (1 + max_rate) / (1 + the scale error, at most 0.1)
+  EXPECT_GT(fastest_pace, 1.09);
+  EXPECT_EQ(last_pace, 1.0);
 
   visual->reset();
   EXPECT_EQ(visual->localise(input(1.0, nullptr)).correction, 0.0);

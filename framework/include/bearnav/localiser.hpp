@@ -49,6 +49,12 @@ struct Localisation {
   // anyway; the engine then steers by it instead of aligning the pair again.
   std::optional<AlignResult> aligned;
   int maps_compared = 0;  // local maps the view was aligned with in this step
+  // Profile metres the repeat replays per metre of the path it drives while the correction
+  // takes up an offset the localiser is sure of (0.8: it holds the profile back to make up for
+  // a robot found behind); 1 while the correction only follows the localiser's estimate. The
+  // repeat then makes the turns of the stretch of profile it replays, not of the distance it
+  // drives: a corner taken up at half pace turned by the distance driven is turned twice.
+  double replay_pace = 1.0;
 };
 
 // Decides where along the taught path the robot is, in the manner of a Nav2 plugin: one role,

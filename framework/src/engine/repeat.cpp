@@ -43,13 +43,17 @@ double profile_turn(const std::vector<ProfileEntry>& profile, double from, doubl
 }
 
 // The angular velocity that makes, over the coming control period, the turn the profile makes
-// over the distance driven in it. Sampling the profile once per period instead drops or adds a
-// whole period of turning wherever an entry boundary falls inside it, which on sharp corners
-// at changing speed adds up to degrees per corner.
-double profile_angular(const Map& map, double distance, const ProfileEntry& here, double period) {
-  const double ahead = here.linear * period;
-  if (!(ahead > 0.0)) return here.angular;
-  return here.linear * profile_turn(map.profile(), distance, distance + ahead) / ahead;
+// over the stretch of it the period replays: the distance it drives times replay_pace, the
+// localiser's (1 but where its correction takes up an offset; bounded to a stop or twice the
+// pace). Sampling the profile once per
+// period instead drops or adds a whole period of turning wherever an entry boundary falls inside
+// it, which on sharp corners at changing speed adds up to degrees per corner.
+double profile_angular(const Map& map, double distance, const ProfileEntry& here, double period,
+                       double replay_pace) {
+  if (!(here.linear > 0.0)) return here.angular;
+  const double ahead = here.linear * period * std::clamp(replay_pace, 0.0, 2.0);
+  if (!(ahead > 0.0)) return 0.0;
+  return profile_turn(map.profile(), distance, distance + ahead) / period;
 }
 
 // The localiser reads the taught features of the local maps the repeat steers by.
@@ -217,7 +221,8 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
           settings.mode == RepeatMode::VisionOnly
               ? Velocity{pace * settings.vision_only_speed, record.correction}
               : Velocity{pace * profile.linear,
-                         pace * profile_angular(map, distance, profile, settings.control_period) +
+                         pace * profile_angular(map, distance, profile, settings.control_period,
+                                                at.replay_pace) +
                              record.correction};
       record.command = robot.command(wanted);
       record.overruns = clock.overruns();
