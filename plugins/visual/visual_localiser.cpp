@@ -137,11 +137,12 @@ class VisualLocaliser final : public bearnav::Localiser {
 
   // The correction the repeat uses follows the filter's offset at a bounded rate per metre, so a
   // filter update never makes the replayed profile jump. While it takes up a gap wider than one
-  // accepted measurement can open (a start behind the taught one, found by a run of them), the
-  // repeat replays the profile at another pace than the robot covers the path, which grows by
-  // 1 + rate_ per odometric metre. A narrower gap may be a wrong measurement's, and turning by
-  // the profile's pace there steers by it: on the oval at night, with learning, a gap of a
-  // measurement's error (0.1 m) already raised the worst loop end from 0.162 to 0.269 m.
+  // accepted measurement can open once the filter has settled, 3 measurement errors (a start
+  // behind the taught one, found by a run of them), the repeat replays the profile at another
+  // pace than the robot covers the path, which grows by 1 + rate_ per odometric metre. A
+  // narrower gap may be a wrong measurement's, and turning by the profile's pace there steers by
+  // it: on the oval at night, with learning, a gap of one measurement's error (0.1 m) already
+  // raised the worst loop end from 0.162 to 0.269 m.
   void follow(double travelled) {
     const double step = max_rate_ * travelled;
     const double gap = offset_ - correction_;

@@ -209,6 +209,8 @@ TEST(Repeat, AProfileHeldBackByTheLocaliserStillTurnsTheTaughtAngle) {
     repeat(robot, make_aligner(Config::builtin_default(), test::build_registry()), map, settings,
            hooks);
     ASSERT_FALSE(steps.empty());
+    EXPECT_EQ(steps.front().replay_pace, hold > 0.0 ? 0.5 : 1.0) << "hold " << hold;
+    EXPECT_EQ(steps.back().replay_pace, 1.0) << "hold " << hold;
     EXPECT_NEAR(steps.back().distance_correction, hold > 0.0 ? -0.8 : 0.0, 1e-9) << "hold " << hold;
     EXPECT_NEAR(robot.ground_truth()->theta, 0.5 * M_PI, 0.03) << "hold " << hold;
   }

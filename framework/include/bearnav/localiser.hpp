@@ -53,7 +53,8 @@ struct Localisation {
   // takes up an offset the localiser is sure of (0.8: it holds the profile back to make up for
   // a robot found behind); 1 while the correction only follows the localiser's estimate. The
   // repeat then makes the turns of the stretch of profile it replays, not of the distance it
-  // drives: a corner taken up at half pace turned by the distance driven is turned twice.
+  // drives: a corner replayed at half pace, turned by the distance driven, is turned by twice
+  // its angle.
   double replay_pace = 1.0;
 };
 

@@ -21,6 +21,9 @@ struct TelemetryRecord {
   std::size_t map_index = 0;  // repeat: the local map compared with; teach: local maps so far
   double distance_correction = 0.0;  // repeat: metres the localiser added to the odometric distance
   int maps_compared = 0;  // repeat: local maps the localiser aligned the view with
+  // repeat: profile metres replayed per metre of the path while the localiser's correction takes
+  // up an offset (Localisation::replay_pace); the profile's turns follow it
+  double replay_pace = 1.0;
   int features = 0;  // in the current view
   int matches = 0;
   int votes = 0;  // matches that agree with the winning shift

@@ -45,9 +45,9 @@ double profile_turn(const std::vector<ProfileEntry>& profile, double from, doubl
 // The angular velocity that makes, over the coming control period, the turn the profile makes
 // over the stretch of it the period replays: the distance it drives times replay_pace, the
 // localiser's (1 but where its correction takes up an offset; bounded to a stop or twice the
-// pace). Sampling the profile once per
-// period instead drops or adds a whole period of turning wherever an entry boundary falls inside
-// it, which on sharp corners at changing speed adds up to degrees per corner.
+// pace). Sampling the profile once per period instead drops or adds a whole period of turning
+// wherever an entry boundary falls inside it, which on sharp corners at changing speed adds up
+// to degrees per corner.
 double profile_angular(const Map& map, double distance, const ProfileEntry& here, double period,
                        double replay_pace) {
   if (!(here.linear > 0.0)) return here.angular;
@@ -177,6 +177,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
       record.distance = distance;
       record.map_index = at.map_index;
       record.maps_compared = at.maps_compared;
+      record.replay_pace = at.replay_pace;
 
       std::shared_ptr<const LocalMap> local_map;  // held for the step's observers
       AlignResult aligned;
@@ -222,7 +223,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
               ? Velocity{pace * settings.vision_only_speed, record.correction}
               : Velocity{pace * profile.linear,
                          pace * profile_angular(map, distance, profile, settings.control_period,
-                                                at.replay_pace) +
+                                                record.replay_pace) +
                              record.correction};
       record.command = robot.command(wanted);
       record.overruns = clock.overruns();

@@ -36,7 +36,7 @@ nlohmann::json telemetry_json(const TelemetryRecord& r) {
       {"schema", kTelemetrySchema},
       {"time", r.time},           {"traversal", r.traversal},   {"distance", r.distance},
       {"map_index", r.map_index}, {"distance_correction", r.distance_correction},
-      {"maps_compared", r.maps_compared},
+      {"maps_compared", r.maps_compared}, {"replay_pace", r.replay_pace},
       {"features", r.features},     {"matches", r.matches},
       {"votes", r.votes},         {"conclusive", r.conclusive}, {"shift_px", r.shift_px},
       {"bearing_rad", r.bearing_rad}, {"correction", r.correction},
