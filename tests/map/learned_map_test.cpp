@@ -88,7 +88,9 @@ TEST(LearnedMap, ACommittedRecordReplacesTheTaughtFeaturesOfItsLocalMap) {
     EXPECT_EQ(map.learned(1)->origins, record.origins);
     EXPECT_EQ(map.learned(0), nullptr);
     EXPECT_EQ(map.learned(kLocalMaps), nullptr);
+    EXPECT_EQ(map.learned_record_count(), 1u);
   }
+  EXPECT_EQ(taught.learned_record_count(), 0u);
   const auto learned = read_learned(dir);
   ASSERT_EQ(learned.size(), 1u);
   EXPECT_EQ(learned.at(1).generation, 5u);

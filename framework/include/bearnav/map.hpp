@@ -152,6 +152,8 @@ class BEARNAV_API Map {
   // What repeats learned about local map `index`, read with the map (by load() and open()
   // alike); null where they learned nothing.
   const LearnedState* learned(std::size_t index) const;
+  // Records learned.bin holds, superseded ones included: the updates repeats committed.
+  std::size_t learned_record_count() const { return learned_records_; }
 
   // Throws Error, naming the map folder, when `pipeline` computes descriptors that cannot be
   // compared with the map's (another descriptor plugin, type, length or norm).
@@ -169,6 +171,7 @@ class BEARNAV_API Map {
   std::vector<LocalMap> local_maps_;
   std::vector<double> distances_;  // of each local map, either way the map was read
   std::map<std::uint32_t, LearnedState> learned_;
+  std::size_t learned_records_ = 0;
   struct Lazy;
   std::shared_ptr<Lazy> lazy_;  // set when opened lazily; shared by copies of the map
 };

@@ -445,6 +445,7 @@ Map Map::load(const std::filesystem::path& directory) {
   const auto learned = detail::read_learned(directory, contents);
   for (const auto& [index, record] : learned) detail::apply_learned(map.local_maps_[index], record);
   map.learned_ = states_of(learned);
+  map.learned_records_ = contents.learned ? contents.learned->records : 0;
   map.distances_ = distances_of(map.local_maps_);
   check_increasing(map.distances_, local_maps_file, "local map");
   if (contents.index)
@@ -640,6 +641,7 @@ Map Map::open(const std::filesystem::path& directory, LazyOptions options) {
   if (!lazy->spans.empty()) lazy->wanted = 0;
   lazy->learned = detail::read_learned(directory, contents);
   map.learned_ = states_of(lazy->learned);
+  map.learned_records_ = contents.learned ? contents.learned->records : 0;
   lazy->thread = std::thread([raw = lazy.get()] { raw->run(); });
   map.lazy_ = std::move(lazy);
   return map;
@@ -778,8 +780,7 @@ MapSummary summarise(const std::filesystem::path& directory) {
     total += n;
   }
   if (!map.local_maps().empty()) summary.mean_features = double(total) / map.local_maps().size();
-  const detail::ManifestContents contents = detail::read_manifest(directory);
-  if (contents.learned) summary.learned_records = contents.learned->records;
+  summary.learned_records = map.learned_record_count();
   for (std::size_t index = 0; index < map.local_map_count(); ++index) {
     const LearnedState* learned = map.learned(index);
     if (!learned) continue;
