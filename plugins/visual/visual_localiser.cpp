@@ -230,7 +230,6 @@ class VisualLocaliser final : public bearnav::Localiser {
         neighbours.push_back({taught_motion(locals[best], locals[j], in), locals[j]->distance - here});
     std::vector<cv::Vec2d> rows;
     std::vector<double> y;
-    std::vector<bool> voted;  // whether the row's match is an inlier of the view's vote
     for (std::size_t i = 0; i < view.matches.size(); ++i) {
       const bearnav::Match& m = view.matches[i];
       const double taught = bearing(m.map_point.x);
@@ -245,17 +244,15 @@ class VisualLocaliser final : public bearnav::Localiser {
       const double q = (hi_bearing - lo_bearing) / (hi_along - lo_along);
       rows.emplace_back(1.0, q);
       y.push_back(bearing(m.view_point.x) - taught);
-      voted.push_back(i < view.vote.inliers.size() && view.vote.inliers[i]);
     }
-    cv::Vec2d fit(0.0, 0.0);
+    if (static_cast<int>(rows.size()) < min_parallax_features_) return std::nullopt;
+    cv::Vec2d fit = densest_line(rows, y, kSearchBandPx / focal);
     double sigma_offset = 0.0;
-    // The first fit is over the vote's inliers, as wide a band as the vote's window, which holds
-    // the parallax at the edges of the image; each next one keeps what lies near the last line,
-    // so that wrong matches and moved objects drop out.
-    for (std::size_t round = 0; round <= std::size(kInlierBandsPx); ++round) {
+    // Each least-squares fit keeps what lies near the last line, so that wrong matches and moved
+    // objects drop out, down to the features' localisation noise.
+    for (const double band_px : kInlierBandsPx) {
       const auto inlier = [&](std::size_t k) {
-        return round == 0 ? voted[k]
-                          : std::abs(y[k] - rows[k].dot(fit)) <= kInlierBandsPx[round - 1] / focal;
+        return std::abs(y[k] - rows[k].dot(fit)) <= band_px / focal;
       };
       cv::Matx22d normal = cv::Matx22d::zeros();
       cv::Vec2d moment(0.0, 0.0);
@@ -278,6 +275,39 @@ class VisualLocaliser final : public bearnav::Localiser {
     }
     if (std::abs(fit[1]) > kMaxParallaxSpan || sigma_offset > measurement_sigma_) return std::nullopt;
     return Measurement{here + fit[1], std::max(sigma_offset, parallax_sigma_floor_)};
+  }
+
+  // The line heading + offset * q (rows (1, q), values y) that the most rows lie near, over the
+  // offsets a fit may measure: each offset's residuals are counted in bins of `band`, and the
+  // fullest pair of neighbouring bins holds the heading. A least-squares start over the vote's
+  // inliers (a window of tens of pixels) was flattened by their wrong matches, and bands
+  // narrowing around a flat line keep only the features that agree with it: on the oval's
+  // curves, in a traced loop, the fits then measured the base local map itself (0.00-0.02 m from
+  // it) wherever the robot was between two.
+  static cv::Vec2d densest_line(const std::vector<cv::Vec2d>& rows, const std::vector<double>& y,
+                                double band) {
+    cv::Vec2d best(0.0, 0.0);
+    int best_count = 0;
+    std::vector<double> residuals(rows.size());
+    std::vector<int> counts;
+    for (int step = -kSearchSteps; step <= kSearchSteps; ++step) {
+      const double offset = kMaxParallaxSpan * step / kSearchSteps;
+      for (std::size_t k = 0; k < rows.size(); ++k) residuals[k] = y[k] - offset * rows[k][1];
+      const auto [lowest, highest] = std::minmax_element(residuals.begin(), residuals.end());
+      const double origin = *lowest;
+      counts.assign(static_cast<std::size_t>((*highest - origin) / band) + 2, 0);
+      for (const double r : residuals) ++counts[static_cast<std::size_t>((r - origin) / band)];
+      for (std::size_t b = 0; b + 1 < counts.size(); ++b) {
+        const int count = counts[b] + counts[b + 1];
+        // A tie goes to the offset nearer the base: features that all share one q (far
+        // landmarks) fit every offset alike.
+        if (count > best_count || (count == best_count && std::abs(offset) < std::abs(best[1]))) {
+          best_count = count;
+          best = cv::Vec2d(origin + (b + 1) * band, offset);
+        }
+      }
+    }
+    return best;
   }
 
   struct PairMotion {
@@ -306,9 +336,12 @@ class VisualLocaliser final : public bearnav::Localiser {
   static constexpr float kMaxVerticalMotionPx = 4.f;
   // The fit measures within a local map's spacing or so of the best one; further is a poor fit.
   static constexpr double kMaxParallaxSpan = 0.3;
-  // Inlier bands of the narrowing fit, px: wide enough at first for the view's full parallax
-  // at the edges of the image, then down to the features' localisation noise.
-  static constexpr double kInlierBandsPx[] = {6.0, 3.0, 2.0, 1.5};
+  // The search for the densest line tries offsets in steps of kMaxParallaxSpan / kSearchSteps
+  // (1 cm) with bins of kSearchBandPx; the least-squares fits then narrow their bands down to the
+  // features' localisation noise.
+  static constexpr int kSearchSteps = 30;
+  static constexpr double kSearchBandPx = 2.0;
+  static constexpr double kInlierBandsPx[] = {3.0, 2.0, 1.5};
   static constexpr double kGate = 3.0;  // standard deviations an accepted measurement may be off
   double correction_ = 0.0;
   double replay_pace_ = 1.0;
@@ -325,7 +358,7 @@ const bearnav::PluginDescriptor descriptor{
     bearnav::kPluginAbiVersion,
     "visual",
     bearnav::PluginKind::Localiser,
-    "1.2.0",
+    "1.3.0",
     "aligns the view with the neighbouring local maps, measures its place between them by "
     "parallax, and corrects the odometric distance toward it, smoothly and within bounds",
     R"({

@@ -4,7 +4,6 @@
 // nothing.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <limits>
 
@@ -220,35 +219,46 @@ double true_offset(const Map& map, const TelemetryRecord& r) {
   return at - (r.distance - r.distance_correction);
 }
 
+// One loop of the oval for each of three noise seeds, whose checked stretch holds its second half
+// circle: there the views of two neighbouring local maps differ by a turn of 0.17 rad. A parallax
+// fit started from the vote's inliers measured the place of the local map it compared the view
+// with, wherever the robot was between two: over these steps its correction was off by 0.043 m
+// RMS and by up to 0.114 m (visual 1.2.0), against 0.024 m RMS from the densest line.
 TEST_F(Localisers, VisualFollowsTheTrueOffsetInClosedLoop) {
-  nlohmann::json json = {
-      {"feature", {{"detector", "orb"}}},
-      {"robot", {{"name", "sim"}, {"params", {{"path", "oval"}, {"noise_seed", 3},
-                                              {"odometry", {{"scale_error", 0.15}}}}}}},
-      {"localiser", "visual"}};
-  const Config config = Config::from_json(json, "localiser test");
-  RepeatSettings settings = repeat_settings(config);
-  std::vector<TelemetryRecord> steps;
-  std::atomic<bool> stop{false};
-  RunHooks hooks;
-  hooks.stop = &stop;
-  hooks.on_step = [&](const StepSnapshot& s) {
-    steps.push_back(*s.record);
-    if (s.record->distance > 5.0) stop = true;  // half the oval is enough, and quick
-  };
-  repeat_from_config(config, test::build_registry(), *map_, settings, hooks);
-  ASSERT_GT(steps.size(), 50u);
-  // From 3.5 m on (the offset has grown beyond 0.2 m): every step within 10 cm of the truth.
+  double squares = 0.0;
   int checked = 0;
-  for (const TelemetryRecord& r : steps) {
-    if (r.distance < 3.5) continue;
-    const double truth = true_offset(*map_, r);
-    EXPECT_LT(truth, -0.2) << "the set-up lost its offset";
-    EXPECT_NEAR(r.distance_correction, truth, 0.1) << "at " << r.distance << " m";
-    EXPECT_GE(r.maps_compared, 3);
-    ++checked;
+  for (const int seed : {3, 4, 5}) {
+    nlohmann::json json = {
+        {"feature", {{"detector", "orb"}}},
+        {"robot", {{"name", "sim"}, {"params", {{"path", "oval"}, {"noise_seed", seed},
+                                                {"odometry", {{"scale_error", 0.15}}}}}}},
+        {"localiser", "visual"}};
+    const Config config = Config::from_json(json, "localiser test");
+    RepeatSettings settings = repeat_settings(config);
+    settings.traversals = 1;
+    std::vector<TelemetryRecord> steps;
+    RunHooks hooks;
+    hooks.on_step = [&](const StepSnapshot& s) { steps.push_back(*s.record); };
+    repeat_from_config(config, test::build_registry(), *map_, settings, hooks);
+    ASSERT_GT(steps.size(), 200u);
+    // From 3.5 m on (the offset has grown beyond 0.2 m) to the last straight: every step within
+    // 10 cm of the truth.
+    for (const TelemetryRecord& r : steps) {
+      if (r.distance < 3.5 || r.distance > 9.5) continue;
+      const double truth = true_offset(*map_, r);
+      EXPECT_LT(truth, -0.2) << "the set-up lost its offset";
+      EXPECT_NEAR(r.distance_correction, truth, 0.1)
+          << "seed " << seed << ", at " << r.distance << " m";
+      EXPECT_GE(r.maps_compared, 3);
+      squares += (r.distance_correction - truth) * (r.distance_correction - truth);
+      ++checked;
+    }
   }
-  EXPECT_GT(checked, 10);
+  ASSERT_GT(checked, 500);
+  const double rms = std::sqrt(squares / checked);
+  std::cout << "correction against the true offset, RMS over " << checked << " steps: " << rms
+            << " m" << std::endl;
+  EXPECT_LT(rms, 0.035);
 }
 
 }  // namespace
