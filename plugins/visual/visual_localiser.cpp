@@ -50,7 +50,7 @@ class VisualLocaliser final : public bearnav::Localiser {
   bearnav::Localisation localise(const bearnav::LocaliserInput& in) override {
     const bearnav::Map& map = *in.map;
     double travelled = last_distance_ ? in.distance - *last_distance_ : 0.0;
-    if (travelled < -0.5 * map.length()) travelled += map.length();  // a new traversal began
+    if (travelled < -0.5 * map.length()) travelled += map.repeat_length();  // a new traversal began
     travelled = std::abs(travelled);
     last_distance_ = in.distance;
     travelled_total_ += travelled;
@@ -358,7 +358,7 @@ const bearnav::PluginDescriptor descriptor{
     bearnav::kPluginAbiVersion,
     "visual",
     bearnav::PluginKind::Localiser,
-    "1.3.0",
+    "1.3.1",
     "aligns the view with the neighbouring local maps, measures its place between them by "
     "parallax, and corrects the odometric distance toward it, smoothly and within bounds",
     R"({

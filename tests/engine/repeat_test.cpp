@@ -122,6 +122,22 @@ TEST(Repeat, TraversalsLoopThePathCarryingTheOvershootOver) {
   for (const TelemetryRecord& step : run.steps) EXPECT_LT(step.distance, map.length());
 }
 
+// The fake robot drives 2 cm a step along x, odometry and ground truth alike; a loop ends where
+// the distance reached the path's end, not at the step after, up to 2 cm past it.
+TEST(Repeat, ALoopEndsWhereItsDistanceReachedThePathsEnd) {
+  test::TempDir temp;
+  const Map map = teach_path(temp.path() / "map", Config::builtin_default());
+  const RepeatRun run = repeat_from(map, {}, RepeatMode::ProfileOnly, 3);
+  ASSERT_EQ(run.result.loops.size(), 3u);
+  for (std::size_t k = 0; k < run.result.loops.size(); ++k) {
+    const LoopEnd& end = run.result.loops[k];
+    ASSERT_TRUE(end.ground_truth);
+    EXPECT_NEAR(end.ground_truth->x, (k + 1) * map.length(), 1e-6) << "loop " << k + 1;
+    EXPECT_NEAR(end.odometry.x, (k + 1) * map.length(), 1e-6) << "loop " << k + 1;
+    EXPECT_NEAR(end.time, (k + 1) * map.length() / 0.2, 1e-6) << "loop " << k + 1;
+  }
+}
+
 TEST(Repeat, SlowsDownAfterAStreakOfInconclusiveVotes) {
   test::TempDir temp;
   const Map map = teach_path(temp.path() / "map", Config::builtin_default());

@@ -180,6 +180,21 @@ TEST(MapFormat, LooksUpProfileAndLocalMapsByDistance) {
   EXPECT_EQ(map.nearest_local_map(9.0), 4u);
 }
 
+// A teach ends where the operator stopped, and records the robot coasting on past the stop.
+TEST(MapFormat, ARepeatEndsWhereTheOperatorStoppedNotWhereTheRobotCoastedTo) {
+  test::TempDir temp;
+  write_map(temp.path() / "driving", CV_8U, 32, 5);
+  EXPECT_EQ(Map::load(temp.path() / "driving").repeat_length(), 1.0);  // 0.2 m a local map
+  MapWriter writer(temp.path() / "stopped", manifest_for(CV_8U, cv::NORM_HAMMING, 32), {false});
+  writer.add_profile_entry({0.0, 0.3, 0.0});
+  writer.add_profile_entry({0.93, 0.0, 0.0});
+  for (int i = 0; i < 5; ++i) writer.add_local_map(random_local_map(0.2 * i, CV_8U, 32, 40, 7 + i));
+  writer.finish(0.96);
+  const Map stopped = Map::load(temp.path() / "stopped");
+  EXPECT_EQ(stopped.length(), 0.96);
+  EXPECT_EQ(stopped.repeat_length(), 0.93);
+}
+
 TEST(MapFormat, TruncatedFileIsRejectedNamingIt) {
   test::TempDir temp;
   const fs::path dir = temp.path() / "map";

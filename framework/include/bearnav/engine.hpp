@@ -159,7 +159,8 @@ BEARNAV_API TeachResult teach(RobotBackend& robot, const FeaturePipeline& pipeli
                               MapWriter& writer, const TeachSettings& settings,
                               const RunHooks& hooks = {});
 
-// Where a traversal ended: the robot state when its distance reached the path length.
+// Where a traversal ended: the robot state when its distance reached the path length,
+// interpolated between the two steps around that moment.
 struct LoopEnd {
   int traversal = 0;
   double time = 0.0;

@@ -143,6 +143,10 @@ class BEARNAV_API Map {
   // Whether local_map(index) would return without reading the disk.
   bool in_memory(std::size_t index) const;
   double length() const { return manifest_.path_length; }
+  // Where a repeat of the path ends, and on a closed path where its end meets its start: where
+  // the operator stopped. A teach that ends with the operator's stop records the robot coasting
+  // on past it, which a repeat coasts differently; without such a stop, length().
+  double repeat_length() const;
   const std::filesystem::path& directory() const { return directory_; }
 
   // The entry in force at `distance`: the last one at or before it, else the first.

@@ -56,6 +56,26 @@ double profile_angular(const Map& map, double distance, const ProfileEntry& here
   return profile_turn(map.profile(), distance, distance + ahead) / period;
 }
 
+// Where the robot was when its distance reached `length`, the loop's end: between the last
+// step, short of it, and this one (`distance`, `now`, `odometry`, `ground_truth`), in proportion
+// of the distance. The step itself lies up to one step's travel past the end (3 cm at 0.3 m/s and
+// 10 Hz), which the loop end's error would otherwise count.
+LoopEnd loop_end(int traversal, const TelemetryRecord* last, double length, double distance,
+                 double now, const Pose2D& odometry, const std::optional<Pose2D>& ground_truth) {
+  LoopEnd end{traversal, now, odometry, ground_truth};
+  if (!last || !(distance > last->distance)) return end;
+  const double t = std::clamp((length - last->distance) / (distance - last->distance), 0.0, 1.0);
+  const auto between = [t](const Pose2D& a, const Pose2D& b) {
+    return Pose2D{a.x + t * (b.x - a.x), a.y + t * (b.y - a.y),
+                  a.theta + t * std::remainder(b.theta - a.theta, 2.0 * CV_PI)};
+  };
+  end.time = last->time + t * (now - last->time);
+  end.odometry = between(last->odometry, odometry);
+  if (last->ground_truth && ground_truth)
+    end.ground_truth = between(*last->ground_truth, *ground_truth);
+  return end;
+}
+
 // The localiser reads the taught features of the local maps the repeat steers by.
 class LearnerLocalMaps final : public LocalMapSource {
  public:
@@ -79,15 +99,9 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
     check_camera(map, camera);
     if (map.local_map_count() == 0) throw Error("the map holds no local maps to steer by");
   }
-  // A teach that ends with the operator's stop records the robot coasting on past it, and a
-  // repeat coasts a little differently: it ends where the operator stopped, or it could stall
-  // millimetres short of the taught length.
-  double length = map.length();
-  if (!map.profile().empty()) {
-    const ProfileEntry& last = map.profile().back();
-    if (last.linear == 0.0 && last.angular == 0.0 && last.distance > 0.0)
-      length = std::min(length, last.distance);
-  }
+  // Where the operator stopped: a repeat to the taught length, coasting included, could stall
+  // millimetres short of it.
+  const double length = map.repeat_length();
   if (!(length > 0.0)) throw Error("the map's path has zero length; nothing to repeat");
   if (settings.traversals < 1) throw Error("repeat: traversals must be at least 1");
 
@@ -112,6 +126,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
     double progress_time = clock.elapsed();
     const double run_start = progress_time;
     const cv::Size image_size(camera.width, camera.height);
+    bool stepped = false;  // `record` holds a step of this run
 
     while (true) {
       if (hooks.stop && hooks.stop->load()) {
@@ -121,7 +136,6 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
       learner.rethrow_write_failure();
       const auto step_start = std::chrono::steady_clock::now();
       const double now = clock.elapsed();
-      record.time = now - run_start;
       const Odometry odometry = detail::fresh_odometry(robot, safety, &record.odometry_age);
       if (odometry.distance > progress_distance + 1e-3) {
         progress_distance = odometry.distance;
@@ -136,7 +150,9 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
           odometry.distance - start_distance - traversal_start + record.distance_correction;
       // The overshoot past the end carries over into the next traversal, as in the original.
       while (distance >= length && record.traversal < settings.traversals) {
-        result.loops.push_back({record.traversal, now - run_start, odometry.pose, ground_truth});
+        result.loops.push_back(loop_end(record.traversal, stepped ? &record : nullptr, length,
+                                        distance, now - run_start, odometry.pose, ground_truth));
+        stepped = false;  // a second end within one step (a path shorter than a step) has no last
         ++record.traversal;
         learner.next_traversal();
         traversal_start += length;
@@ -144,6 +160,8 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
       }
       if (record.traversal >= settings.traversals) break;
 
+      stepped = true;
+      record.time = now - run_start;
       record.odometry = odometry.pose;
       record.ground_truth = ground_truth;
       record.map_index = 0;

@@ -692,6 +692,14 @@ const LearnedState* Map::learned(std::size_t index) const {
   return found == learned_.end() || found->first != index ? nullptr : &found->second;
 }
 
+double Map::repeat_length() const {
+  if (profile_.empty()) return length();
+  const ProfileEntry& last = profile_.back();
+  if (last.linear == 0.0 && last.angular == 0.0 && last.distance > 0.0)
+    return std::min(length(), last.distance);
+  return length();
+}
+
 std::size_t Map::nearest_local_map(double distance) const {
   if (distances_.empty()) throw Error(directory_.string() + ": the map has no local maps");
   auto next = std::lower_bound(distances_.begin(), distances_.end(), distance);
