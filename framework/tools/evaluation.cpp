@@ -55,9 +55,9 @@ std::optional<Pose2D> taught_pose_at(const Map& map, double distance) {
   const Pose2D& a = ground_truth_of(before);
   const Pose2D& b = ground_truth_of(*next);
   const double span = next->distance - before.distance;
-  const double t = span > 0.0 ? (distance - before.distance) / span : 0.0;
-  return Pose2D{a.x + t * (b.x - a.x), a.y + t * (b.y - a.y),
-                wrap_angle(a.theta + t * wrap_angle(b.theta - a.theta))};
+  Pose2D pose = pose_between(a, b, span > 0.0 ? (distance - before.distance) / span : 0.0);
+  pose.theta = wrap_angle(pose.theta);
+  return pose;
 }
 
 ClosedLoopRecord evaluate_closed_loop(const Map& map, std::vector<TelemetryRecord> steps,

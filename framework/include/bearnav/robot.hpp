@@ -1,4 +1,5 @@
 #pragma once
+#include <cmath>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
@@ -13,6 +14,13 @@ struct Pose2D {
   double y = 0.0;
   double theta = 0.0;
 };
+
+// The pose a fraction t of the way from a to b. The heading turns the short way round from a's
+// as given, so an unwrapped heading (the sim's ground truth) stays unwrapped.
+inline Pose2D pose_between(const Pose2D& a, const Pose2D& b, double t) {
+  return {a.x + t * (b.x - a.x), a.y + t * (b.y - a.y),
+          a.theta + t * std::remainder(b.theta - a.theta, 2.0 * CV_PI)};
+}
 
 struct Odometry {
   Pose2D pose;             // in the odometry frame, drifts

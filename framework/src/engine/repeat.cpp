@@ -65,14 +65,10 @@ LoopEnd loop_end(int traversal, const TelemetryRecord* last, double length, doub
   LoopEnd end{traversal, now, odometry, ground_truth};
   if (!last || !(distance > last->distance)) return end;
   const double t = std::clamp((length - last->distance) / (distance - last->distance), 0.0, 1.0);
-  const auto between = [t](const Pose2D& a, const Pose2D& b) {
-    return Pose2D{a.x + t * (b.x - a.x), a.y + t * (b.y - a.y),
-                  a.theta + t * std::remainder(b.theta - a.theta, 2.0 * CV_PI)};
-  };
   end.time = last->time + t * (now - last->time);
-  end.odometry = between(last->odometry, odometry);
+  end.odometry = pose_between(last->odometry, odometry, t);
   if (last->ground_truth && ground_truth)
-    end.ground_truth = between(*last->ground_truth, *ground_truth);
+    end.ground_truth = pose_between(*last->ground_truth, *ground_truth, t);
   return end;
 }
 
