@@ -6,7 +6,11 @@
 // amount that depends on its bearing and depth (outward on both sides as the camera advances), so
 // the view's bearings against that local map's, feature by feature, are a common heading shift
 // plus the along-path offset times that feature's taught change per metre. A robust line fit gives
-// both, and the offset's standard error. Where parallax cannot be measured (too few features seen
+// both, and the offset's standard error. A sideways offset moves the bearings too, and where all
+// landmarks stand on one side (a curve) it reads as an along-path one; the features' heights in
+// the image do not move with it, so since 1.4.0 the offset comes from them (the bearings' fit
+// still gives the heading), measured from the local maps on either side of the place and averaged.
+// Where parallax cannot be measured (too few features seen
 // in neighbouring local maps), a parabola through the scores of the standout local map and its
 // neighbours stands in. The measurements drive a correction of the odometric distance that moves
 // at a bounded rate per metre travelled, so the replayed profile never jumps, and that stays where
@@ -18,6 +22,8 @@
 #include <iterator>
 #include <memory>
 #include <optional>
+#include <tuple>
+#include <utility>
 #include <unordered_map>
 #include <vector>
 
@@ -43,7 +49,8 @@ class VisualLocaliser final : public bearnav::Localiser {
         rate_noise_(p.non_negative_number("rate_noise")),
         parallax_(p.boolean("parallax")),
         min_parallax_features_(p.integer_in("min_parallax_features", 3, 100000)),
-        parallax_sigma_floor_(p.positive_number("parallax_sigma_floor")) {
+        parallax_sigma_floor_(p.positive_number("parallax_sigma_floor")),
+        heights_(p.one_of("parallax_from", {"heights", "bearings"}) == "heights") {
     reset();
   }
 
@@ -78,8 +85,11 @@ class VisualLocaliser final : public bearnav::Localiser {
       const std::size_t base =
           best ? *best : std::clamp(map.nearest_local_map(estimate), first, last) - first;
       std::optional<Measurement> measured;
-      if (parallax_ && aligned[base].vote.conclusive)
+      if (parallax_ && aligned[base].vote.conclusive) {
         measured = place_by_parallax(base, locals, aligned[base], in);
+        if (measured && measured->by_heights && !measured->beyond)
+          measured = from_either_side(*measured, base, distances, locals, aligned, in);
+      }
       if (!measured && best)
         measured = Measurement{parabola_vertex(distances, scores, *best), measurement_sigma_};
       if (measured) update(measured->distance - in.distance, measured->sigma);
@@ -157,6 +167,8 @@ class VisualLocaliser final : public bearnav::Localiser {
   struct Measurement {
     double distance;  // along the path, m
     double sigma;     // its standard deviation, m
+    bool by_heights = false;  // from the features' heights (else from their bearings)
+    bool beyond = false;      // a fit by the heights beyond kMaxParallaxSpan from its local map
   };
 
   // The local map whose vote stands out, or nothing: the best must have min_support votes and
@@ -190,7 +202,7 @@ class VisualLocaliser final : public bearnav::Localiser {
   // two share: the taught motion of the features between two places. Kept for the few pairs
   // around the robot (shared, so that one dropped from the cache outlives the step using it); a
   // learning repeat that replaces a local map's features makes a new pair.
-  using FeatureX = std::unordered_map<std::uint64_t, float>;
+  using FeatureX = std::unordered_map<std::uint64_t, cv::Point2f>;
   std::shared_ptr<const FeatureX> taught_motion(const std::shared_ptr<const bearnav::LocalMap>& from,
                                                 const std::shared_ptr<const bearnav::LocalMap>& to,
                                                 const bearnav::LocaliserInput& in) {
@@ -201,7 +213,7 @@ class VisualLocaliser final : public bearnav::Localiser {
     const bearnav::AlignResult shared = in.aligner->align(from->features, to->features, in.image_size);
     for (const bearnav::Match& m : shared.matches)
       if (std::abs(m.view_point.y - m.map_point.y) <= kMaxVerticalMotionPx)
-        x_in_to->emplace(bearnav::position_key(m.map_point), m.view_point.x);
+        x_in_to->emplace(bearnav::position_key(m.map_point), m.view_point);
     motions_.push_back({from, to, x_in_to});
     return x_in_to;
   }
@@ -223,11 +235,23 @@ class VisualLocaliser final : public bearnav::Localiser {
     struct Neighbour {
       std::shared_ptr<const FeatureX> x;
       double along;  // m from `best`
+      double heading;  // the taught turn from `best`, as a bearing shift (rad)
     };
     std::vector<Neighbour> neighbours;
     for (const std::size_t j : {best - 1, best + 1})
-      if (j < locals.size())  // best - 1 wraps around for best = 0
-        neighbours.push_back({taught_motion(locals[best], locals[j], in), locals[j]->distance - here});
+      if (j < locals.size()) {  // best - 1 wraps around for best = 0
+        const double there = locals[j]->distance;
+        const double turn = there > here ? in.map->turn_between(here, there)
+                                         : -in.map->turn_between(there, here);
+        neighbours.push_back({taught_motion(locals[best], locals[j], in), there - here, -turn});
+      }
+    // On a sharp corner a local map's view turns by up to 1.3 rad from its neighbours', where a
+    // few centimetres along the path are a large turn, and the heights, whose turn is removed
+    // with the bearings' heading, did worse than the bearings: the square at night, 2 loop ends
+    // in 30 above the profile alone's.
+    bool by_heights = heights_;
+    for (const Neighbour& n : neighbours)
+      by_heights = by_heights && std::abs(n.heading) <= kMaxHeightsTurn;
     std::vector<cv::Vec2d> rows;
     std::vector<double> y;
     for (std::size_t i = 0; i < view.matches.size(); ++i) {
@@ -237,8 +261,11 @@ class VisualLocaliser final : public bearnav::Localiser {
       const std::uint64_t key = bearnav::position_key(m.map_point);
       for (const Neighbour& n : neighbours)
         if (const auto found = n.x->find(key); found != n.x->end()) {
-          if (n.along < 0) lo_along = n.along, lo_bearing = bearing(found->second);
-          else hi_along = n.along, hi_bearing = bearing(found->second);
+          // For the heights, the line's heading term must be the view's heading: less the taught
+          // turn, which on a sharp corner is radians per metre.
+          const double turned = bearing(found->second.x) - (by_heights ? n.heading : 0.0);
+          if (n.along < 0) lo_along = n.along, lo_bearing = turned;
+          else hi_along = n.along, hi_bearing = turned;
         }
       if (hi_along - lo_along <= 0.0) continue;
       const double q = (hi_bearing - lo_bearing) / (hi_along - lo_along);
@@ -246,13 +273,107 @@ class VisualLocaliser final : public bearnav::Localiser {
       y.push_back(bearing(m.view_point.x) - taught);
     }
     if (static_cast<int>(rows.size()) < min_parallax_features_) return std::nullopt;
-    cv::Vec2d fit = densest_line(rows, y, kSearchBandPx / focal);
+    const auto line = robust_line(rows, y, focal);
+    if (!line) return std::nullopt;
+    auto [fit, sigma_offset] = *line;
+    if (by_heights) {
+      const auto vertical = place_by_heights(view, neighbours, fit[0], focal, in);
+      if (!vertical) return std::nullopt;
+      std::tie(fit, sigma_offset) = *vertical;
+    }
+    if (sigma_offset > measurement_sigma_) return std::nullopt;
+    const double sigma = std::max(sigma_offset, parallax_sigma_floor_);
+    if (std::abs(fit[1]) <= kMaxParallaxSpan) return Measurement{here + fit[1], sigma, by_heights};
+    // Beyond its span a fit is no place, but past the path's first or last local map no local
+    // map brackets the view either, and the scores' parabola would place it within them, where
+    // the filter then settles. There a fit by the heights (which a sideways offset leaves alone)
+    // still says about how far: a start 0.9 m behind the first measured 0.4-0.8 m. It counts, the
+    // less the further beyond.
+    const std::size_t index = in.map->nearest_local_map(here);
+    const bool outward = fit[1] < 0 ? index == 0 : index + 1 == in.map->local_map_count();
+    if (!by_heights || !outward) return std::nullopt;
+    const double beyond = std::abs(fit[1]) - kMaxParallaxSpan;
+    return Measurement{here + fit[1], std::max(sigma, beyond), true, true};
+  }
+
+  // A fit measures the place from its base local map with each feature's taught change per
+  // metre, which is noisy, and that flattens the fit toward the base: on the oval by day, views
+  // 0.1 m behind their base measured 0.07 m behind it, 0.1 m ahead 0.09 m. Measured from the local
+  // maps on either side of the place `first` found, and averaged, the two pulls cancel.
+  std::optional<Measurement> from_either_side(
+      const Measurement& first, std::size_t base, const std::vector<double>& distances,
+      const std::vector<std::shared_ptr<const bearnav::LocalMap>>& locals,
+      const std::vector<bearnav::AlignResult>& aligned, const bearnav::LocaliserInput& in) {
+    // Beyond the compared local maps (a start behind the path's) there are not two sides.
+    if (!(first.distance >= distances.front() && first.distance < distances.back())) return first;
+    std::size_t behind = 0;
+    while (distances[behind + 1] <= first.distance) ++behind;
+    const std::size_t ahead = behind + 1;
+    double sum = 0.0, sigma = 0.0;
+    int count = 0;
+    for (const std::size_t k : {behind, ahead}) {
+      if (!aligned[k].vote.conclusive) continue;
+      const auto fit = k == base ? first : place_by_parallax(k, locals, aligned[k], in);
+      if (fit && fit->by_heights && !fit->beyond)
+        sum += fit->distance, sigma = std::max(sigma, fit->sigma), ++count;
+    }
+    if (count == 0) return first;
+    return Measurement{sum / count, sigma, true};
+  }
+
+  // Along-path offset from the features' heights in the image, which advancing scales away from
+  // the horizon by depth / (depth - offset) and a sideways step leaves alone: the view's height
+  // of each feature against the base local map's, both turned back to the base's heading (a turn
+  // changes a feature's depth), is an intercept (pitch) plus the offset times the feature's
+  // taught change of height per metre.
+  template <typename Neighbours>
+  std::optional<std::pair<cv::Vec2d, double>> place_by_heights(
+      const bearnav::AlignResult& view, const Neighbours& neighbours, double heading, double focal,
+      const bearnav::LocaliserInput& in) const {
+    const double centre_x = 0.5 * in.image_size.width, centre_y = 0.5 * in.image_size.height;
+    std::vector<cv::Vec2d> rows;
+    std::vector<double> y;
+    // A feature's height above the centre as a camera at the same place turned by `shift` (the
+    // bearings' shift it makes) back to the base's heading would see it: its depth scales by
+    // cos(bearing) / cos(bearing - shift). Nothing where the turn takes it out of sight.
+    const auto height = [&](const cv::Point2f& p, double shift) -> std::optional<double> {
+      const double bearing = std::atan((centre_x - (p.x + 0.5)) / focal);
+      const double turned = std::cos(bearing - shift);
+      if (!(turned > kMinTurnedCosine)) return std::nullopt;
+      return (centre_y - (p.y + 0.5)) * std::cos(bearing) / turned;
+    };
+    for (const bearnav::Match& m : view.matches) {
+      const double taught = centre_y - (m.map_point.y + 0.5);
+      const auto seen = height(m.view_point, heading);
+      if (!seen) continue;
+      double lo_along = 0.0, lo_change = 0.0, hi_along = 0.0, hi_change = 0.0;
+      const std::uint64_t key = bearnav::position_key(m.map_point);
+      for (const auto& n : neighbours)
+        if (const auto found = n.x->find(key); found != n.x->end())
+          if (const auto there = height(found->second, n.heading)) {
+            if (n.along < 0) lo_along = n.along, lo_change = *there - taught;
+            else hi_along = n.along, hi_change = *there - taught;
+          }
+      if (hi_along - lo_along <= 0.0) continue;
+      rows.emplace_back(1.0, (hi_change - lo_change) / (hi_along - lo_along));
+      y.push_back(*seen - taught);
+    }
+    if (static_cast<int>(rows.size()) < min_parallax_features_) return std::nullopt;
+    return robust_line(rows, y, 1.0);
+  }
+
+  // The densest line (below), then least-squares fits that each keep what lies near the last
+  // line, so that wrong matches and moved objects drop out, down to the features' localisation
+  // noise; `pixels_per_unit` is the pixels in a unit of y. The fit and its offset's standard
+  // error.
+  std::optional<std::pair<cv::Vec2d, double>> robust_line(const std::vector<cv::Vec2d>& rows,
+                                                          const std::vector<double>& y,
+                                                          double pixels_per_unit) const {
+    cv::Vec2d fit = densest_line(rows, y, kSearchBandPx / pixels_per_unit);
     double sigma_offset = 0.0;
-    // Each least-squares fit keeps what lies near the last line, so that wrong matches and moved
-    // objects drop out, down to the features' localisation noise.
     for (const double band_px : kInlierBandsPx) {
       const auto inlier = [&](std::size_t k) {
-        return std::abs(y[k] - rows[k].dot(fit)) <= band_px / focal;
+        return std::abs(y[k] - rows[k].dot(fit)) <= band_px / pixels_per_unit;
       };
       cv::Matx22d normal = cv::Matx22d::zeros();
       cv::Vec2d moment(0.0, 0.0);
@@ -273,8 +394,7 @@ class VisualLocaliser final : public bearnav::Localiser {
       sigma_offset = std::sqrt(residuals / std::max(1, n - 2) * inverse(1, 1));
       fit = next;
     }
-    if (std::abs(fit[1]) > kMaxParallaxSpan || sigma_offset > measurement_sigma_) return std::nullopt;
-    return Measurement{here + fit[1], std::max(sigma_offset, parallax_sigma_floor_)};
+    return std::make_pair(fit, sigma_offset);
   }
 
   // The line heading + offset * q (rows (1, q), values y) that the most rows lie near, over the
@@ -329,6 +449,7 @@ class VisualLocaliser final : public bearnav::Localiser {
   bool parallax_;
   int min_parallax_features_;
   double parallax_sigma_floor_;
+  bool heights_;
   std::deque<PairMotion> motions_;
   static constexpr std::size_t kPairsKept = 12;  // the pairs of the compared window, and a few
   // Features of adjacent local maps move vertically by a few pixels at most (outward from the
@@ -342,6 +463,11 @@ class VisualLocaliser final : public bearnav::Localiser {
   static constexpr int kSearchSteps = 30;
   static constexpr double kSearchBandPx = 2.0;
   static constexpr double kInlierBandsPx[] = {3.0, 2.0, 1.5};
+  // A feature that a turn would put within 12 degrees of the side says too little of its depth.
+  static constexpr double kMinTurnedCosine = 0.2;
+  // The largest taught turn between a local map and a neighbour (rad) at which the heights place
+  // the view: the oval's curves turn 0.17 rad between two, the square's corners up to 1.3.
+  static constexpr double kMaxHeightsTurn = 0.5;
   static constexpr double kGate = 3.0;  // standard deviations an accepted measurement may be off
   double correction_ = 0.0;
   double replay_pace_ = 1.0;
@@ -358,7 +484,7 @@ const bearnav::PluginDescriptor descriptor{
     bearnav::kPluginAbiVersion,
     "visual",
     bearnav::PluginKind::Localiser,
-    "1.3.1",
+    "1.4.0",
     "aligns the view with the neighbouring local maps, measures its place between them by "
     "parallax, and corrects the odometric distance toward it, smoothly and within bounds",
     R"({
@@ -374,6 +500,9 @@ const bearnav::PluginDescriptor descriptor{
       "measurement_sigma": 0.1,  // m, standard deviation of a place measured by the scores, and
                                  // the largest accepted for one measured by parallax
       "parallax": true,       // measure the place by parallax (false: by the scores alone)
+      "parallax_from": "heights",    // the along-path offset from the features' heights in the
+                                     // image, which a sideways offset leaves alone ("bearings":
+                                     // from their bearings, version 1.3.1's method)
       "min_parallax_features": 8,    // features a parallax fit needs
       "parallax_sigma_floor": 0.08,  // m; the standard deviation a parallax fit is given at least:
                                      // fits of successive views share their scene, so their errors

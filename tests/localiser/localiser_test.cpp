@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
+#include <string>
 
 #include "bearnav/engine.hpp"
 #include "bearnav/evaluation.hpp"
@@ -21,6 +23,14 @@ std::shared_ptr<Localiser> make(const std::string& name, const nlohmann::json& p
 }
 
 class Localisers : public ::testing::Test {
+ public:
+  static const Map& map() { return *map_; }
+  static const std::filesystem::path& folder() { return dir_->path(); }
+  static LocaliserInput input(double distance, const Features* view) {
+    const CameraInfo& camera = map_->manifest().camera;
+    return {distance, map_, view, aligner_, cv::Size(camera.width, camera.height)};
+  }
+
  protected:
   static void SetUpTestSuite() {
     dir_ = new test::TempDir();
@@ -35,10 +45,6 @@ class Localisers : public ::testing::Test {
   }
   // The features taught at local map `index`, as if the robot stood there again.
   static const Features& view_at(std::size_t index) { return map_->local_maps()[index].features; }
-  static LocaliserInput input(double distance, const Features* view) {
-    const CameraInfo& camera = map_->manifest().camera;
-    return {distance, map_, view, aligner_, cv::Size(camera.width, camera.height)};
-  }
   static test::TempDir* dir_;
   static Map* map_;
   static Aligner* aligner_;
@@ -162,46 +168,65 @@ TEST_F(Localisers, BadParametersNameTheParameter) {
   }
 }
 
-// The views of a second teach that started 0.1 m further along the path, half a local map
-// spacing: between two taught local maps, where only parallax says how far between.
-TEST_F(Localisers, VisualPlacesAViewBetweenLocalMapsByParallax) {
+// The views of a second teach whose start was moved by (x, y) m from the first's: where on the
+// first teach's path the visual localiser places each, against the truth (the taught distance
+// whose ground-truth pose is nearest the view's), RMS from 2 m on, since the correction moves at
+// most 0.2 m per metre.
+double place_error_rms(const std::string& name, double x, double y, const nlohmann::json& params) {
   nlohmann::json json = nlohmann::json::parse(
       R"({"feature": {"detector": "orb"}, "teach": {"map_spacing": 0.2},
-          "robot": {"name": "sim", "params": {"path": "oval",
-                                              "start_offset": {"x": 0.1, "y": 0, "theta": 0}}}})");
-  teach_from_config(Config::from_json(json, "localiser test"), test::build_registry(),
-                    dir_->path() / "ahead");
-  const Map ahead = Map::load(dir_->path() / "ahead");
-  // The RMS error of the place (distance + correction) against the truth, the taught distance
-  // whose ground-truth pose is nearest the view's, from 2 m on: the correction moves at most
-  // 0.2 m per metre.
-  const auto rms_error = [&](const nlohmann::json& params) {
-    const auto visual = make("visual", params);
-    double squares = 0.0;
-    int checked = 0;
-    for (std::size_t k = 2; k + 3 < ahead.local_map_count(); ++k) {
-      const LocalMap& view = ahead.local_maps()[k];
-      const Localisation at = visual->localise(input(view.distance, &view.features));
-      if (view.distance < 2.0) continue;
-      double best = std::numeric_limits<double>::infinity(), truth = 0.0;
-      for (double s = 0.0; s <= map_->length(); s += 0.002) {
-        const Pose2D taught = *taught_pose_at(*map_, s);
-        const double d = std::hypot(taught.x - view.ground_truth->x, taught.y - view.ground_truth->y);
-        if (d < best) best = d, truth = s;
-      }
-      const double error = view.distance + at.correction - truth;
-      squares += error * error;
-      ++checked;
+          "robot": {"name": "sim", "params": {"path": "oval"}}})");
+  json["robot"]["params"]["start_offset"] = {{"x", x}, {"y", y}, {"theta", 0.0}};
+  const std::filesystem::path folder = Localisers::folder() / name;
+  if (!std::filesystem::exists(folder))
+    teach_from_config(Config::from_json(json, "localiser test"), test::build_registry(), folder);
+  const Map views = Map::load(folder);
+  const auto visual = make("visual", params);
+  double squares = 0.0;
+  int checked = 0;
+  for (std::size_t k = 2; k + 3 < views.local_map_count(); ++k) {
+    const LocalMap& view = views.local_maps()[k];
+    const Localisation at = visual->localise(Localisers::input(view.distance, &view.features));
+    if (view.distance < 2.0) continue;
+    double best = std::numeric_limits<double>::infinity(), truth = 0.0;
+    for (double s = 0.0; s <= Localisers::map().length(); s += 0.002) {
+      const Pose2D taught = *taught_pose_at(Localisers::map(), s);
+      const double d = std::hypot(taught.x - view.ground_truth->x, taught.y - view.ground_truth->y);
+      if (d < best) best = d, truth = s;
     }
-    EXPECT_GT(checked, 20);
-    return std::sqrt(squares / std::max(1, checked));
-  };
-  const double by_parallax = rms_error(nlohmann::json::object());
-  const double by_scores = rms_error({{"parallax", false}});
-  std::cout << "place error, RMS: by parallax " << by_parallax << " m, by the scores alone "
-            << by_scores << " m" << std::endl;
-  EXPECT_LT(by_parallax, 0.03);
-  EXPECT_LT(by_parallax, by_scores);
+    const double error = view.distance + at.correction - truth;
+    squares += error * error;
+    ++checked;
+  }
+  EXPECT_GT(checked, 20);
+  return std::sqrt(squares / std::max(1, checked));
+}
+
+// A second teach started 0.1 m further along the path, half a local map spacing: its views lie
+// between two taught local maps, where only parallax says how far between. On the path itself the
+// bearings, which move more than the heights, place it best.
+TEST_F(Localisers, VisualPlacesAViewBetweenLocalMapsByParallax) {
+  const double by_heights = place_error_rms("ahead", 0.1, 0.0, nlohmann::json::object());
+  const double by_bearings = place_error_rms("ahead", 0.1, 0.0, {{"parallax_from", "bearings"}});
+  const double by_scores = place_error_rms("ahead", 0.1, 0.0, {{"parallax", false}});
+  std::cout << "place error, RMS: by the features' heights " << by_heights << " m, by their "
+            << "bearings " << by_bearings << " m, by the scores alone " << by_scores << " m"
+            << std::endl;
+  EXPECT_LT(by_bearings, 0.03);
+  EXPECT_LT(by_bearings, by_scores);
+  EXPECT_LT(by_heights, 0.04);
+}
+
+// A second teach started 0.1 m ahead and 0.15 m to the right, which on the half circles is
+// sideways, outward on the first and inward on the second: all landmarks stand on one side there,
+// and a sideways offset moves the features' bearings as advancing does, but not their heights.
+TEST_F(Localisers, VisualPlacesAViewBesideThePathByTheFeaturesHeights) {
+  const double by_heights = place_error_rms("beside", 0.1, -0.15, nlohmann::json::object());
+  const double by_bearings = place_error_rms("beside", 0.1, -0.15, {{"parallax_from", "bearings"}});
+  std::cout << "place error beside the path, RMS: by the features' heights " << by_heights
+            << " m, by their bearings " << by_bearings << " m" << std::endl;
+  EXPECT_LT(by_heights, 0.04);
+  EXPECT_LT(by_heights, 0.7 * by_bearings);
 }
 
 // Closed loop on the simulator: the repeat's odometry over-reads the distance by 15 % where the
@@ -223,7 +248,8 @@ double true_offset(const Map& map, const TelemetryRecord& r) {
 // circle: there the views of two neighbouring local maps differ by a turn of 0.17 rad. A parallax
 // fit started from the vote's inliers measured the place of the local map it compared the view
 // with, wherever the robot was between two: over these steps its correction was off by 0.043 m
-// RMS and by up to 0.114 m (visual 1.2.0), against 0.024 m RMS from the densest line.
+// RMS and by up to 0.114 m (visual 1.2.0), against 0.024 m RMS from the densest line (1.3.1) and
+// 0.016 m by the features' heights (1.4.0).
 TEST_F(Localisers, VisualFollowsTheTrueOffsetInClosedLoop) {
   double squares = 0.0;
   int checked = 0;

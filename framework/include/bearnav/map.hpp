@@ -151,6 +151,9 @@ class BEARNAV_API Map {
 
   // The entry in force at `distance`: the last one at or before it, else the first.
   const ProfileEntry& profile_at(double distance) const;
+  // The heading change (rad, left positive) the profile makes from distance `from` to `to`
+  // (from <= to): the integral of its curvature, angular / linear, over its entries.
+  double turn_between(double from, double to) const;
   // Index of the local map whose distance is closest to `distance`.
   std::size_t nearest_local_map(double distance) const;
   // What repeats learned about local map `index`, read with the map (by load() and open()

@@ -29,19 +29,6 @@ double bearing_from_shift(double shift_px, const CameraInfo& camera) {
   return -shift_px * camera.horizontal_fov_rad / camera.width;
 }
 
-// The heading change the taught profile makes between two travelled distances: the integral of
-// its curvature (angular / linear) over the piecewise-constant entries.
-double profile_turn(const std::vector<ProfileEntry>& profile, double from, double to) {
-  double turn = 0.0;
-  for (size_t i = 0; i < profile.size(); ++i) {
-    const double begin = std::max(from, i == 0 ? from : profile[i].distance);
-    const double end = std::min(to, i + 1 < profile.size() ? profile[i + 1].distance : to);
-    if (end > begin && profile[i].linear > 0.0)
-      turn += (end - begin) * profile[i].angular / profile[i].linear;
-  }
-  return turn;
-}
-
 // The angular velocity that makes, over the coming control period, the turn the profile makes
 // over the stretch of it the period replays: the distance it drives times replay_pace, the
 // localiser's (1 but where its correction takes up an offset; bounded to a stop or twice the
@@ -53,7 +40,7 @@ double profile_angular(const Map& map, double distance, const ProfileEntry& here
   if (!(here.linear > 0.0)) return here.angular;
   const double ahead = here.linear * period * std::clamp(replay_pace, 0.0, 2.0);
   if (!(ahead > 0.0)) return 0.0;
-  return profile_turn(map.profile(), distance, distance + ahead) / period;
+  return map.turn_between(distance, distance + ahead) / period;
 }
 
 // Where the robot was when its distance reached `length`, the loop's end: between the last

@@ -687,6 +687,17 @@ const ProfileEntry& Map::profile_at(double distance) const {
   return after == profile_.begin() ? profile_.front() : *std::prev(after);
 }
 
+double Map::turn_between(double from, double to) const {
+  double turn = 0.0;
+  for (std::size_t i = 0; i < profile_.size(); ++i) {
+    const double begin = std::max(from, i == 0 ? from : profile_[i].distance);
+    const double end = std::min(to, i + 1 < profile_.size() ? profile_[i + 1].distance : to);
+    if (end > begin && profile_[i].linear > 0.0)
+      turn += (end - begin) * profile_[i].angular / profile_[i].linear;
+  }
+  return turn;
+}
+
 const LearnedState* Map::learned(std::size_t index) const {
   const auto found = learned_.find(std::uint32_t(index));
   return found == learned_.end() || found->first != index ? nullptr : &found->second;
