@@ -198,25 +198,33 @@ class VisualLocaliser final : public bearnav::Localiser {
     return distances[best] + offset * spacing;
   }
 
-  // Where each feature of local map `from` is in local map `to` (image x), for the features the
-  // two share: the taught motion of the features between two places. Kept for the few pairs
+  // Where each feature of local map `from` is in local map `to` (image position), for the
+  // features the two share: the taught motion of the features between two places. Kept for the few pairs
   // around the robot (shared, so that one dropped from the cache outlives the step using it); a
   // learning repeat that replaces a local map's features makes a new pair.
-  using FeatureX = std::unordered_map<std::uint64_t, cv::Point2f>;
-  std::shared_ptr<const FeatureX> taught_motion(const std::shared_ptr<const bearnav::LocalMap>& from,
+  using FeaturePositions = std::unordered_map<std::uint64_t, cv::Point2f>;
+  std::shared_ptr<const FeaturePositions> taught_motion(const std::shared_ptr<const bearnav::LocalMap>& from,
                                                 const std::shared_ptr<const bearnav::LocalMap>& to,
                                                 const bearnav::LocaliserInput& in) {
     for (const PairMotion& pair : motions_)
-      if (pair.from == from && pair.to == to) return pair.x_in_to;
+      if (pair.from == from && pair.to == to) return pair.positions_in_to;
     if (motions_.size() >= kPairsKept) motions_.pop_front();
-    auto x_in_to = std::make_shared<FeatureX>();
+    auto positions_in_to = std::make_shared<FeaturePositions>();
     const bearnav::AlignResult shared = in.aligner->align(from->features, to->features, in.image_size);
     for (const bearnav::Match& m : shared.matches)
       if (std::abs(m.view_point.y - m.map_point.y) <= kMaxVerticalMotionPx)
-        x_in_to->emplace(bearnav::position_key(m.map_point), m.view_point);
-    motions_.push_back({from, to, x_in_to});
-    return x_in_to;
+        positions_in_to->emplace(bearnav::position_key(m.map_point), m.view_point);
+    motions_.push_back({from, to, positions_in_to});
+    return positions_in_to;
   }
+
+  // A local map next to the one a parallax fit measures from, and the features' taught motion
+  // from that one to it.
+  struct Neighbour {
+    std::shared_ptr<const FeaturePositions> positions;
+    double along;    // m from the measuring local map
+    double heading;  // the taught turn from the measuring local map, as a bearing shift (rad)
+  };
 
   // The view's place from parallax against local map `best` of the compared ones and its
   // neighbours (see the top of the file), in bearings (rad, left positive), in which a turn of
@@ -232,11 +240,6 @@ class VisualLocaliser final : public bearnav::Localiser {
     const double centre_x = 0.5 * in.image_size.width;
     const auto bearing = [&](double x) { return std::atan((centre_x - x) / focal); };
     const double here = locals[best]->distance;
-    struct Neighbour {
-      std::shared_ptr<const FeatureX> x;
-      double along;  // m from `best`
-      double heading;  // the taught turn from `best`, as a bearing shift (rad)
-    };
     std::vector<Neighbour> neighbours;
     for (const std::size_t j : {best - 1, best + 1})
       if (j < locals.size()) {  // best - 1 wraps around for best = 0
@@ -260,7 +263,7 @@ class VisualLocaliser final : public bearnav::Localiser {
       double lo_along = 0.0, lo_bearing = taught, hi_along = 0.0, hi_bearing = taught;
       const std::uint64_t key = bearnav::position_key(m.map_point);
       for (const Neighbour& n : neighbours)
-        if (const auto found = n.x->find(key); found != n.x->end()) {
+        if (const auto found = n.positions->find(key); found != n.positions->end()) {
           // For the heights, the line's heading term must be the view's heading: less the taught
           // turn, which on a sharp corner is radians per metre.
           const double turned = bearing(found->second.x) - (by_heights ? n.heading : 0.0);
@@ -300,7 +303,7 @@ class VisualLocaliser final : public bearnav::Localiser {
   // metre, which is noisy, and that flattens the fit toward the base: on the oval by day, views
   // 0.1 m behind their base measured 0.07 m behind it, 0.1 m ahead 0.09 m. Measured from the local
   // maps on either side of the place `first` found, and averaged, the two pulls cancel.
-  std::optional<Measurement> from_either_side(
+  Measurement from_either_side(
       const Measurement& first, std::size_t base, const std::vector<double>& distances,
       const std::vector<std::shared_ptr<const bearnav::LocalMap>>& locals,
       const std::vector<bearnav::AlignResult>& aligned, const bearnav::LocaliserInput& in) {
@@ -326,10 +329,9 @@ class VisualLocaliser final : public bearnav::Localiser {
   // of each feature against the base local map's, both turned back to the base's heading (a turn
   // changes a feature's depth), is an intercept (pitch) plus the offset times the feature's
   // taught change of height per metre.
-  template <typename Neighbours>
   std::optional<std::pair<cv::Vec2d, double>> place_by_heights(
-      const bearnav::AlignResult& view, const Neighbours& neighbours, double heading, double focal,
-      const bearnav::LocaliserInput& in) const {
+      const bearnav::AlignResult& view, const std::vector<Neighbour>& neighbours, double heading,
+      double focal, const bearnav::LocaliserInput& in) const {
     const double centre_x = 0.5 * in.image_size.width, centre_y = 0.5 * in.image_size.height;
     std::vector<cv::Vec2d> rows;
     std::vector<double> y;
@@ -348,8 +350,8 @@ class VisualLocaliser final : public bearnav::Localiser {
       if (!seen) continue;
       double lo_along = 0.0, lo_change = 0.0, hi_along = 0.0, hi_change = 0.0;
       const std::uint64_t key = bearnav::position_key(m.map_point);
-      for (const auto& n : neighbours)
-        if (const auto found = n.x->find(key); found != n.x->end())
+      for (const Neighbour& n : neighbours)
+        if (const auto found = n.positions->find(key); found != n.positions->end())
           if (const auto there = height(found->second, n.heading)) {
             if (n.along < 0) lo_along = n.along, lo_change = *there - taught;
             else hi_along = n.along, hi_change = *there - taught;
@@ -432,7 +434,7 @@ class VisualLocaliser final : public bearnav::Localiser {
 
   struct PairMotion {
     std::shared_ptr<const bearnav::LocalMap> from, to;
-    std::shared_ptr<const FeatureX> x_in_to;
+    std::shared_ptr<const FeaturePositions> positions_in_to;
   };
 
   int neighbours_;
