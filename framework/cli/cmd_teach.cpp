@@ -11,9 +11,10 @@ namespace {
 int teach_command(int argc, char** argv) {
   Args args("bearnav teach --config FILE --map DIR [--view [HOST:]PORT]",
             "Teaches a path: while the robot's operator drives, records the velocities by "
-            "travelled distance and a local map of image features every map_spacing metres into "
-            "a new map folder. Ctrl-C ends the teach and keeps what was recorded; the map is "
-            "committed after every local map, so even a killed teach leaves a loadable map.");
+            "travelled distance and a local map of image features every map_spacing metres (and "
+            "one where the operator ends the path) into a new map folder. Ctrl-C ends the teach "
+            "and keeps what was recorded; the map is committed after every local map, so even a "
+            "killed teach leaves a loadable map.");
   args.option("config", "FILE", "JSON config naming the robot, frontend and teach settings")
       .option("map", "DIR", "new map folder (must not exist or be empty)");
   ViewSession::add_options(args);

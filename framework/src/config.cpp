@@ -34,8 +34,10 @@ const char* const kDefaultConfig = R"json({
   "localiser": {"name": "visual", "params": {}},
   // the robot backend plugin that teach and repeat drive
   "robot": {"name": "sim", "params": {}},
-  // map_spacing: metres between local maps; control_period: s per step; max_duration: s of robot time
-  "teach": {"map_spacing": 0.2, "control_period": 0.1, "max_duration": 3600},
+  // map_spacing: metres between local maps; local_map_at_end: one more where the operator ends
+  // the path (false: the paper's teach); control_period: s per step; max_duration: s of robot time
+  "teach": {"map_spacing": 0.2, "local_map_at_end": true, "control_period": 0.1,
+            "max_duration": 3600},
   // mode: profile+vision|profile|vision; gain: rad/s per rad of bearing; max_correction: rad/s;
   // max_*: limits every command is clamped to (m/s, rad/s, m/s^2, rad/s^2), 0: the robot's own;
   // inconclusive_streak: steps in a row without a conclusive vote after which the robot drives at

@@ -58,6 +58,36 @@ TEST(Teach, RecordsEachVelocityChangeAndALocalMapEverySpacing) {
   EXPECT_EQ(robot.last_command().linear, 0.0) << "the robot is stopped at the end";
 }
 
+// Where a repeat's loops end the visual localiser needs a local map ahead of the view as well as
+// behind it; one a step after the last adds nothing; the paper's teach records none.
+TEST(Teach, RecordsALocalMapWhereTheOperatorEndsThePath) {
+  const auto pipeline = orb_pipeline();
+  const auto teach_line = [&](double length, bool local_map_at_end = true) {
+    test::TempDir temp;
+    test::FakeRobot robot({{0.2, 0.0, length}});
+    {
+      MapWriter writer = new_writer(temp.path() / "map", *pipeline, robot);
+      TeachSettings settings;
+      settings.local_map_at_end = local_map_at_end;
+      teach(robot, *pipeline, writer, settings);
+    }
+    std::vector<double> distances;
+    for (const LocalMap& local : Map::load(temp.path() / "map").local_maps())
+      distances.push_back(local.distance);
+    return distances;
+  };
+  const std::vector<double> ends_between = teach_line(1.1);
+  ASSERT_EQ(ends_between.size(), 7u);
+  EXPECT_NEAR(ends_between[5], 1.0, 0.021);
+  EXPECT_NEAR(ends_between[6], 1.1, 0.021);
+  const std::vector<double> ends_just_after = teach_line(1.02);
+  ASSERT_EQ(ends_just_after.size(), 6u);
+  EXPECT_NEAR(ends_just_after.back(), 1.0, 0.021);
+  const std::vector<double> the_papers = teach_line(1.1, /*local_map_at_end=*/false);
+  ASSERT_EQ(the_papers.size(), 6u);
+  EXPECT_NEAR(the_papers.back(), 1.0, 0.021);
+}
+
 TEST(Teach, StopFlagEndsTheTeachAndKeepsThePathSoFar) {
   test::TempDir temp;
   test::FakeRobot robot(kLine);

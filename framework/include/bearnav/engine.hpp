@@ -38,6 +38,9 @@ struct SafetySettings {
 
 struct TeachSettings {
   double map_spacing = 0.2;     // metres of odometric distance between local maps
+  // Also a local map where the operator ends the path (unless the last is within a quarter
+  // spacing of it); false: the paper's teach, local maps at the spacing only.
+  bool local_map_at_end = true;
   double control_period = 0.1;  // seconds per loop step
   double max_duration = 3600;   // seconds of robot time; ends a teach whose operator never stops
   int thumbnail_width = 64;     // pixels; 0 stores no thumbnails

@@ -66,6 +66,7 @@ TeachSettings teach_settings(const Config& config) {
     const Params map = config.section("/map");
     TeachSettings settings;
     settings.map_spacing = teach.positive_number("map_spacing");
+    settings.local_map_at_end = teach.boolean("local_map_at_end");
     settings.control_period = teach.positive_number("control_period");
     settings.max_duration = teach.positive_number("max_duration");
     settings.thumbnail_width = map.integer_in("thumbnail_width", 0, 1024);

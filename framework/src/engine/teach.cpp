@@ -13,6 +13,9 @@ namespace {
 
 // Seconds of robot time between two progress lines.
 constexpr double kProgressPeriod = 1.0;
+// The end of the path gets a local map of its own when the last one lies at least this many map
+// spacings before it.
+constexpr double kEndMapMinGap = 0.25;
 
 bool same_velocity(const Velocity& a, const Velocity& b) {
   return a.linear == b.linear && a.angular == b.angular;
@@ -36,6 +39,31 @@ TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWri
     const double start_distance = detail::fresh_odometry(robot, safety, &age).distance;
     const double run_start = clock.elapsed();
     double next_map_distance = 0.0;
+    double last_map_distance = 0.0;
+    const auto record_local_map = [&](double distance, const Pose2D& pose, const cv::Mat& image) {
+      LocalMap local_map;
+      local_map.distance = distance;
+      local_map.odometry_pose = pose;
+      local_map.ground_truth = robot.locked([](RobotBackend& r) { return r.ground_truth(); });
+      local_map.features = pipeline.extract(image);
+      local_map.thumbnail = make_thumbnail(image, settings.thumbnail_width);
+      writer.add_local_map(local_map);
+      writer.commit(distance);
+      return local_map;
+    };
+    // Where the operator ends the path, a local map of its own unless the last is near: without
+    // it the path's last stretch (up to a spacing, where a repeat's loops end) had local maps
+    // behind it only, and the visual localiser measured views in its last 0.1 m 3-4 cm short of
+    // their place (the oval by day).
+    const auto record_end_of_path = [&] {
+      const Odometry odometry = detail::fresh_odometry(robot, safety, &record.odometry_age);
+      const double distance = odometry.distance - start_distance;
+      const CameraFrame frame =
+          detail::current_frame(robot, safety, &record.camera_age, &record.camera_fresh);
+      const double gap = distance - last_map_distance;
+      if (gap >= kEndMapMinGap * settings.map_spacing && record.camera_fresh)
+        record_local_map(distance, odometry.pose, frame.image);
+    };
     double next_report = 0.0;
     std::optional<Velocity> recorded;
 
@@ -56,7 +84,10 @@ TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWri
       if (!command)
         throw Error("the robot backend has no operator to teach a path; use a backend that "
                     "reports operator commands (a joystick, or the simulator's scripted operator)");
-      if (command->finished) break;
+      if (command->finished) {
+        if (settings.local_map_at_end) record_end_of_path();
+        break;
+      }
 
       const Odometry odometry = detail::fresh_odometry(robot, safety, &record.odometry_age);
       const double distance = odometry.distance - start_distance;
@@ -78,13 +109,8 @@ TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWri
       snapshot.image = frame.image;
       LocalMap local_map;
       if (distance >= next_map_distance && record.camera_fresh) {
-        local_map.distance = distance;
-        local_map.odometry_pose = odometry.pose;
-        local_map.ground_truth = robot.locked([](RobotBackend& r) { return r.ground_truth(); });
-        local_map.features = pipeline.extract(frame.image);
-        local_map.thumbnail = make_thumbnail(frame.image, settings.thumbnail_width);
-        writer.add_local_map(local_map);
-        writer.commit(distance);
+        local_map = record_local_map(distance, odometry.pose, frame.image);
+        last_map_distance = distance;
         snapshot.view = &local_map.features;
         snapshot.local_map = &local_map;
         // One image per step: when a step covers several spacings the missed places stay empty.
