@@ -66,6 +66,7 @@ TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWri
     };
     double next_report = 0.0;
     std::optional<Velocity> recorded;
+    bool operator_finished = false;
 
     while (true) {
       if (hooks.stop && hooks.stop->load()) {
@@ -85,7 +86,7 @@ TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWri
         throw Error("the robot backend has no operator to teach a path; use a backend that "
                     "reports operator commands (a joystick, or the simulator's scripted operator)");
       if (command->finished) {
-        if (settings.local_map_at_end) record_end_of_path();
+        operator_finished = true;
         break;
       }
 
@@ -138,6 +139,8 @@ TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWri
     }
 
     robot.stop();
+    // After the stop: the robot does not drive on while the features are extracted.
+    if (operator_finished && settings.local_map_at_end) record_end_of_path();
     double age_at_end = 0.0;
     result.path_length = detail::fresh_odometry(robot, safety, &age_at_end).distance - start_distance;
     result.duration = clock.elapsed() - run_start;
