@@ -51,19 +51,6 @@ TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWri
       writer.commit(distance);
       return local_map;
     };
-    // Where the operator ends the path, a local map of its own unless the last is near: without
-    // it the path's last stretch (up to a spacing, where a repeat's loops end) had local maps
-    // behind it only, and the visual localiser measured views in its last 0.1 m 3-4 cm short of
-    // their place (the oval by day).
-    const auto record_end_of_path = [&] {
-      const Odometry odometry = detail::fresh_odometry(robot, safety, &record.odometry_age);
-      const double distance = odometry.distance - start_distance;
-      const CameraFrame frame =
-          detail::current_frame(robot, safety, &record.camera_age, &record.camera_fresh);
-      const double gap = distance - last_map_distance;
-      if (gap >= kEndMapMinGap * settings.map_spacing && record.camera_fresh)
-        record_local_map(distance, odometry.pose, frame.image);
-    };
     double next_report = 0.0;
     std::optional<Velocity> recorded;
     bool operator_finished = false;
@@ -139,8 +126,20 @@ TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWri
     }
 
     robot.stop();
-    // After the stop: the robot does not drive on while the features are extracted.
-    if (operator_finished && settings.local_map_at_end) record_end_of_path();
+    // Where the operator ends the path, a local map of its own unless the last is near: without
+    // it the path's last stretch (up to a spacing, where a repeat's loops end) had local maps
+    // behind it only, and the visual localiser measured views in its last 0.1 m 3-4 cm short of
+    // their place (the oval by day). Taken once the robot is stopped, so that it does not drive
+    // on while the features are extracted.
+    if (operator_finished && settings.local_map_at_end) {
+      const Odometry odometry = detail::fresh_odometry(robot, safety, &record.odometry_age);
+      const double distance = odometry.distance - start_distance;
+      const CameraFrame frame =
+          detail::current_frame(robot, safety, &record.camera_age, &record.camera_fresh);
+      const double gap = distance - last_map_distance;
+      if (gap >= kEndMapMinGap * settings.map_spacing && record.camera_fresh)
+        record_local_map(distance, odometry.pose, frame.image);
+    }
     double age_at_end = 0.0;
     result.path_length = detail::fresh_odometry(robot, safety, &age_at_end).distance - start_distance;
     result.duration = clock.elapsed() - run_start;
