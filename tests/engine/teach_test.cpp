@@ -71,9 +71,9 @@ TEST(Teach, RecordsALocalMapWhereTheOperatorEndsThePath) {
       settings.local_map_at_end = local_map_at_end;
       teach(robot, *pipeline, writer, settings);
     }
+    const Map map = Map::load(temp.path() / "map");
     std::vector<double> distances;
-    for (const LocalMap& local : Map::load(temp.path() / "map").local_maps())
-      distances.push_back(local.distance);
+    for (const LocalMap& local : map.local_maps()) distances.push_back(local.distance);
     return distances;
   };
   const std::vector<double> ends_between = teach_line(1.1);
