@@ -10,11 +10,11 @@
 // landmarks stand on one side (a curve) it reads as an along-path one; the features' heights in
 // the image do not move with it, so since 1.4.0 the offset comes from them (the bearings' fit
 // still gives the heading), measured from the local maps on either side of the place and averaged.
-// Where parallax cannot be measured (too few features seen
-// in neighbouring local maps), a parabola through the scores of the standout local map and its
-// neighbours stands in. The measurements drive a correction of the odometric distance that moves
-// at a bounded rate per metre travelled, so the replayed profile never jumps, and that stays where
-// it is, leaving progress to the odometry, whenever the views say nothing.
+// Where parallax cannot be measured (too few features seen in neighbouring local maps), a
+// parabola through the scores of the standout local map and its neighbours stands in. The
+// measurements drive a correction of the odometric distance that moves at a bounded rate per
+// metre travelled, so the replayed profile never jumps, and that stays where it is, leaving
+// progress to the odometry, whenever the views say nothing.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -199,13 +199,13 @@ class VisualLocaliser final : public bearnav::Localiser {
   }
 
   // Where each feature of local map `from` is in local map `to` (image position), for the
-  // features the two share: the taught motion of the features between two places. Kept for the few pairs
-  // around the robot (shared, so that one dropped from the cache outlives the step using it); a
-  // learning repeat that replaces a local map's features makes a new pair.
+  // features the two share: the taught motion of the features between two places. Kept for the
+  // few pairs around the robot (shared, so that one dropped from the cache outlives the step
+  // using it); a learning repeat that replaces a local map's features makes a new pair.
   using FeaturePositions = std::unordered_map<std::uint64_t, cv::Point2f>;
-  std::shared_ptr<const FeaturePositions> taught_motion(const std::shared_ptr<const bearnav::LocalMap>& from,
-                                                const std::shared_ptr<const bearnav::LocalMap>& to,
-                                                const bearnav::LocaliserInput& in) {
+  std::shared_ptr<const FeaturePositions> taught_motion(
+      const std::shared_ptr<const bearnav::LocalMap>& from,
+      const std::shared_ptr<const bearnav::LocalMap>& to, const bearnav::LocaliserInput& in) {
     for (const PairMotion& pair : motions_)
       if (pair.from == from && pair.to == to) return pair.positions_in_to;
     if (motions_.size() >= kPairsKept) motions_.pop_front();
@@ -225,6 +225,26 @@ class VisualLocaliser final : public bearnav::Localiser {
     double along;    // m from the measuring local map
     double heading;  // the taught turn from the measuring local map, as a bearing shift (rad)
   };
+
+  // The taught change per metre of a quantity of the feature at `taught_point` in the measuring
+  // local map (`at_base` there; `value` of its position in a neighbour, if any): between the
+  // neighbours on either side, or between the one it is seen in and the measuring local map.
+  // Nothing where no neighbour sees it.
+  template <typename Value>
+  static std::optional<double> taught_rate(const cv::Point2f& taught_point,
+                                           const std::vector<Neighbour>& neighbours, double at_base,
+                                           const Value& value) {
+    double lo_along = 0.0, lo = at_base, hi_along = 0.0, hi = at_base;
+    const std::uint64_t key = bearnav::position_key(taught_point);
+    for (const Neighbour& n : neighbours)
+      if (const auto found = n.positions->find(key); found != n.positions->end())
+        if (const std::optional<double> there = value(found->second, n)) {
+          if (n.along < 0) lo_along = n.along, lo = *there;
+          else hi_along = n.along, hi = *there;
+        }
+    if (hi_along - lo_along <= 0.0) return std::nullopt;
+    return (hi - lo) / (hi_along - lo_along);
+  }
 
   // The view's place from parallax against local map `best` of the compared ones and its
   // neighbours (see the top of the file), in bearings (rad, left positive), in which a turn of
@@ -257,22 +277,16 @@ class VisualLocaliser final : public bearnav::Localiser {
       by_heights = by_heights && std::abs(n.heading) <= kMaxHeightsTurn;
     std::vector<cv::Vec2d> rows;
     std::vector<double> y;
-    for (std::size_t i = 0; i < view.matches.size(); ++i) {
-      const bearnav::Match& m = view.matches[i];
+    // For the heights, the line's heading term must be the view's heading: less the taught turn,
+    // which on a sharp corner is radians per metre.
+    const auto bearing_there = [&](const cv::Point2f& p, const Neighbour& n) {
+      return std::optional<double>(bearing(p.x) - (by_heights ? n.heading : 0.0));
+    };
+    for (const bearnav::Match& m : view.matches) {
       const double taught = bearing(m.map_point.x);
-      double lo_along = 0.0, lo_bearing = taught, hi_along = 0.0, hi_bearing = taught;
-      const std::uint64_t key = bearnav::position_key(m.map_point);
-      for (const Neighbour& n : neighbours)
-        if (const auto found = n.positions->find(key); found != n.positions->end()) {
-          // For the heights, the line's heading term must be the view's heading: less the taught
-          // turn, which on a sharp corner is radians per metre.
-          const double turned = bearing(found->second.x) - (by_heights ? n.heading : 0.0);
-          if (n.along < 0) lo_along = n.along, lo_bearing = turned;
-          else hi_along = n.along, hi_bearing = turned;
-        }
-      if (hi_along - lo_along <= 0.0) continue;
-      const double q = (hi_bearing - lo_bearing) / (hi_along - lo_along);
-      rows.emplace_back(1.0, q);
+      const auto q = taught_rate(m.map_point, neighbours, taught, bearing_there);
+      if (!q) continue;
+      rows.emplace_back(1.0, *q);
       y.push_back(bearing(m.view_point.x) - taught);
     }
     if (static_cast<int>(rows.size()) < min_parallax_features_) return std::nullopt;
@@ -348,16 +362,15 @@ class VisualLocaliser final : public bearnav::Localiser {
       const double taught = centre_y - (m.map_point.y + 0.5);
       const auto seen = height(m.view_point, heading);
       if (!seen) continue;
-      double lo_along = 0.0, lo_change = 0.0, hi_along = 0.0, hi_change = 0.0;
-      const std::uint64_t key = bearnav::position_key(m.map_point);
-      for (const Neighbour& n : neighbours)
-        if (const auto found = n.positions->find(key); found != n.positions->end())
-          if (const auto there = height(found->second, n.heading)) {
-            if (n.along < 0) lo_along = n.along, lo_change = *there - taught;
-            else hi_along = n.along, hi_change = *there - taught;
-          }
-      if (hi_along - lo_along <= 0.0) continue;
-      rows.emplace_back(1.0, (hi_change - lo_change) / (hi_along - lo_along));
+      const auto change_there = [&](const cv::Point2f& p,
+                                    const Neighbour& n) -> std::optional<double> {
+        const auto there = height(p, n.heading);
+        if (!there) return std::nullopt;
+        return *there - taught;
+      };
+      const auto rate = taught_rate(m.map_point, neighbours, 0.0, change_there);
+      if (!rate) continue;
+      rows.emplace_back(1.0, *rate);
       y.push_back(*seen - taught);
     }
     if (static_cast<int>(rows.size()) < min_parallax_features_) return std::nullopt;

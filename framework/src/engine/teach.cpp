@@ -126,22 +126,21 @@ TeachResult teach(RobotBackend& backend, const FeaturePipeline& pipeline, MapWri
     }
 
     robot.stop();
+    double age_at_end = 0.0;
+    const Odometry at_end = detail::fresh_odometry(robot, safety, &age_at_end);
+    result.path_length = at_end.distance - start_distance;
     // Where the operator ends the path, a local map of its own unless the last is near: without
     // it the path's last stretch (up to a spacing, where a repeat's loops end) had local maps
     // behind it only, and the visual localiser measured views in its last 0.1 m 3-4 cm short of
     // their place (the oval by day). Taken once the robot is stopped, so that it does not drive
     // on while the features are extracted.
     if (operator_finished && settings.local_map_at_end) {
-      const Odometry odometry = detail::fresh_odometry(robot, safety, &record.odometry_age);
-      const double distance = odometry.distance - start_distance;
       const CameraFrame frame =
           detail::current_frame(robot, safety, &record.camera_age, &record.camera_fresh);
-      const double gap = distance - last_map_distance;
+      const double gap = result.path_length - last_map_distance;
       if (gap >= kEndMapMinGap * settings.map_spacing && record.camera_fresh)
-        record_local_map(distance, odometry.pose, frame.image);
+        record_local_map(result.path_length, at_end.pose, frame.image);
     }
-    double age_at_end = 0.0;
-    result.path_length = detail::fresh_odometry(robot, safety, &age_at_end).distance - start_distance;
     result.duration = clock.elapsed() - run_start;
     result.overruns = clock.overruns();
     result.profile_entries = writer.profile_entries();
