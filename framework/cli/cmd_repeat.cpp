@@ -15,7 +15,9 @@ int repeat_command(int argc, char** argv) {
   Args args("bearnav repeat --config FILE --map DIR [--traversals N] [--mode MODE] "
             "[--telemetry FILE] [--record DIR] [--view [HOST:]PORT]",
             "Repeats a taught path from where the robot stands: replays the path profile and "
-            "corrects the heading from the shift between the local map and the current view.");
+            "corrects the heading from the shift between the local map and the current view "
+            "(with the visual localiser also toward the path where it measured the robot beside "
+            "it, and each loop of a closed path ends where the path meets its start).");
   args.option("config", "FILE", "JSON config naming the robot, frontend and repeat settings")
       .option("map", "DIR", "map folder written by 'bearnav teach'")
       .option("traversals", "N", "loops of the path (default: /repeat/traversals)")

@@ -39,11 +39,15 @@ const char* const kDefaultConfig = R"json({
   "teach": {"map_spacing": 0.2, "local_map_at_end": true, "control_period": 0.1,
             "max_duration": 3600},
   // mode: profile+vision|profile|vision; gain: rad/s per rad of bearing; max_correction: rad/s;
+  // lateral_lookahead: m; where the localiser measured how far beside the path the robot is, it
+  // also steers toward the path, to meet it about this far ahead (0: by the vote alone, as the
+  // paper; README "Steering toward the path");
   // max_*: limits every command is clamped to (m/s, rad/s, m/s^2, rad/s^2), 0: the robot's own;
   // inconclusive_streak: steps in a row without a conclusive vote after which the robot drives at
   // inconclusive_speed (a fraction of the profile's speed) until one is conclusive; 0: never
   // (10: a second at the default control period)
-  "repeat": {"mode": "profile+vision", "gain": 1.0, "max_correction": 1.0, "traversals": 1,
+  "repeat": {"mode": "profile+vision", "gain": 1.0, "max_correction": 1.0,
+             "lateral_lookahead": 0.3, "traversals": 1,
              "control_period": 0.1, "vision_only_speed": 0.3, "stall_timeout": 30,
              "inconclusive_streak": 10, "inconclusive_speed": 0.5,
              "max_linear": 0, "max_angular": 0, "max_linear_accel": 0, "max_angular_accel": 0,

@@ -25,6 +25,8 @@ FeatureFrontend::~FeatureFrontend() = default;
 VotingStrategy::~VotingStrategy() = default;
 RobotBackend::~RobotBackend() = default;
 Localiser::~Localiser() = default;
+
+std::optional<double> Localiser::closes_at(const LocaliserInput&) { return std::nullopt; }
 LocalMapSource::~LocalMapSource() = default;
 StepObserver::~StepObserver() = default;
 RecordsParams::~RecordsParams() = default;

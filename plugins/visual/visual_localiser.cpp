@@ -14,7 +14,10 @@
 // parabola through the scores of the standout local map and its neighbours stands in. The
 // measurements drive a correction of the odometric distance that moves at a bounded rate per
 // metre travelled, so the replayed profile never jumps, and that stays where it is, leaving
-// progress to the odometry, whenever the views say nothing.
+// progress to the odometry, whenever the views say nothing. Since 1.5.0, with the offset along the
+// path known from the heights, what remains of the bearings' shifts says how far to the side of
+// the path the robot is (for the repeat to steer toward it), and a path whose end comes back to
+// its start is closed where the first and last local maps place each other.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -50,14 +53,18 @@ class VisualLocaliser final : public bearnav::Localiser {
         parallax_(p.boolean("parallax")),
         min_parallax_features_(p.integer_in("min_parallax_features", 3, 100000)),
         parallax_sigma_floor_(p.positive_number("parallax_sigma_floor")),
-        heights_(p.one_of("parallax_from", {"heights", "bearings"}) == "heights") {
+        heights_(p.one_of("parallax_from", {"heights", "bearings"}) == "heights"),
+        lateral_noise_(p.non_negative_number("lateral_noise")),
+        lateral_sigma_floor_(p.positive_number("lateral_sigma_floor")),
+        close_loops_(p.boolean("close_loops")) {
     reset();
   }
 
   bearnav::Localisation localise(const bearnav::LocaliserInput& in) override {
     const bearnav::Map& map = *in.map;
     double travelled = last_distance_ ? in.distance - *last_distance_ : 0.0;
-    if (travelled < -0.5 * map.length()) travelled += map.repeat_length();  // a new traversal began
+    // A new traversal began.
+    if (travelled < -0.5 * map.length()) travelled += loop_length_.value_or(map.repeat_length());
     travelled = std::abs(travelled);
     last_distance_ = in.distance;
     travelled_total_ += travelled;
@@ -92,7 +99,10 @@ class VisualLocaliser final : public bearnav::Localiser {
       }
       if (!measured && best)
         measured = Measurement{parabola_vertex(distances, scores, *best), measurement_sigma_};
-      if (measured) update(measured->distance - in.distance, measured->sigma);
+      if (measured && update(measured->distance - in.distance, measured->sigma) &&
+          measured->lateral)
+        at.lateral = follow_sideways(*measured->lateral,
+                                     std::max(measured->lateral_sigma, lateral_sigma_floor_));
       follow(travelled);
       at.map_index = map.nearest_local_map(in.distance + correction_);
       if (at.map_index >= first && at.map_index <= last)
@@ -106,13 +116,65 @@ class VisualLocaliser final : public bearnav::Localiser {
     return at;
   }
 
+  // A path closes where the robot is back at its first local map's place: its last local map
+  // then sees the first's scene from a little past it (the operator stopped late), and the first
+  // sees the last's from a little behind. Each place comes by parallax from the two local maps
+  // on either side of it, and each of the four fits says where the path meets its start; their
+  // mean counts if it lies within kMaxParallaxSpan before the operator's end.
+  std::optional<double> closes_at(const bearnav::LocaliserInput& in) override {
+    loop_length_.reset();
+    const bearnav::Map& map = *in.map;
+    const std::size_t count = map.local_map_count();
+    if (!close_loops_ || !parallax_ || !heights_ || count < 2 * kClosingMaps) return std::nullopt;
+    std::vector<std::shared_ptr<const bearnav::LocalMap>> start, end;
+    for (std::size_t i = 0; i < kClosingMaps; ++i) {
+      start.push_back(in.local_map(i));
+      end.push_back(in.local_map(count - kClosingMaps + i));
+    }
+    // Two places whose views look alike are not one unless the odometry, for all its drift, also
+    // brought the robot back near its start and its heading: a path that turned away can end
+    // facing a scene like its first.
+    const bearnav::Pose2D& began = start.front()->odometry_pose;
+    const bearnav::Pose2D& ended = end.back()->odometry_pose;
+    const double turned = std::remainder(ended.theta - began.theta, 2.0 * CV_PI);
+    if (std::abs(turned) > kMaxClosingTurn ||
+        std::hypot(ended.x - began.x, ended.y - began.y) > kMaxClosingDrift * map.length())
+      return std::nullopt;
+    const auto place = [&](const std::vector<std::shared_ptr<const bearnav::LocalMap>>& locals,
+                           std::size_t base,
+                           const bearnav::LocalMap& seen) -> std::optional<double> {
+      const bearnav::AlignResult aligned =
+          in.aligner->align(locals[base]->features, seen.features, in.image_size);
+      if (!aligned.vote.conclusive) return std::nullopt;
+      const auto fit = place_by_parallax(base, locals, aligned, in);
+      if (!fit || !fit->by_heights || fit->beyond) return std::nullopt;
+      return fit->distance;
+    };
+    double sum = 0.0;
+    int fits = 0;
+    for (const std::size_t base : {std::size_t{0}, std::size_t{1}})
+      if (const auto at = place(start, base, *end.back()))
+        sum += end.back()->distance - (*at - start.front()->distance), ++fits;
+    for (const std::size_t base : {kClosingMaps - 2, kClosingMaps - 1})
+      if (const auto at = place(end, base, *start.front())) sum += *at, ++fits;
+    if (fits == 0) return std::nullopt;
+    const double closes = sum / fits;
+    const double stopped = map.repeat_length();
+    if (!(closes <= stopped && closes >= stopped - kMaxParallaxSpan)) return std::nullopt;
+    loop_length_ = closes;
+    return closes;
+  }
+
   void reset() override {
     correction_ = offset_ = rate_ = travelled_total_ = 0.0;
     replay_pace_ = 1.0;
     p_oo_ = initial_sigma_ * initial_sigma_;
     p_or_ = 0.0;
     p_rr_ = max_scale_error_ * max_scale_error_;
+    lateral_ = 0.0;
+    p_lateral_ = kUnknownLateral * kUnknownLateral;
     last_distance_.reset();
+    loop_length_.reset();
     motions_.clear();
   }
 
@@ -127,12 +189,14 @@ class VisualLocaliser final : public bearnav::Localiser {
     p_oo_ += travelled * (2.0 * p_or_ + travelled * p_rr_) + offset_noise_ * offset_noise_ * travelled;
     p_or_ += travelled * p_rr_;
     p_rr_ += rate_noise_ * rate_noise_ * travelled;
+    p_lateral_ += lateral_noise_ * lateral_noise_ * travelled;
   }
 
-  void update(double measured_offset, double sigma) {
+  // False for an outlier: another place looks alike.
+  bool update(double measured_offset, double sigma) {
     const double innovation = measured_offset - offset_;
     const double s = p_oo_ + sigma * sigma;
-    if (innovation * innovation > kGate * kGate * s) return;  // an outlier: another place looks alike
+    if (innovation * innovation > kGate * kGate * s) return false;
     const double k_o = p_oo_ / s, k_r = p_or_ / s;
     offset_ += k_o * innovation;
     rate_ = std::clamp(rate_ + k_r * innovation, -max_scale_error_, max_scale_error_);
@@ -143,6 +207,19 @@ class VisualLocaliser final : public bearnav::Localiser {
     // The odometry is trusted to within its scale error: the offset never grows beyond that.
     const double bound = max_offset_ + max_scale_error_ * travelled_total_;
     offset_ = std::clamp(offset_, -bound, bound);
+    return true;
+  }
+
+  // The sideways offset, filtered over the views: it moves by the robot's heading error times the
+  // distance, which the filter takes as a random walk. Nothing for an outlier.
+  std::optional<double> follow_sideways(double measured, double sigma) {
+    const double innovation = measured - lateral_;
+    const double s = p_lateral_ + sigma * sigma;
+    if (innovation * innovation > kGate * kGate * s) return std::nullopt;
+    const double gain = p_lateral_ / s;
+    lateral_ += gain * innovation;
+    p_lateral_ -= gain * p_lateral_;
+    return lateral_;
   }
 
   // The correction the repeat uses follows the filter's offset at a bounded rate per metre, so a
@@ -169,6 +246,8 @@ class VisualLocaliser final : public bearnav::Localiser {
     double sigma;     // its standard deviation, m
     bool by_heights = false;  // from the features' heights (else from their bearings)
     bool beyond = false;      // a fit by the heights beyond kMaxParallaxSpan from its local map
+    std::optional<double> lateral;  // m left of the taught path, where the heights measured
+    double lateral_sigma = 0.0;     // its standard error, m
   };
 
   // The local map whose vote stands out, or nothing: the best must have min_support votes and
@@ -226,6 +305,16 @@ class VisualLocaliser final : public bearnav::Localiser {
     double heading;  // the taught turn from the measuring local map, as a bearing shift (rad)
   };
 
+  // A feature the view shares with the measuring local map whose taught motion toward a
+  // neighbour is known.
+  struct SharedFeature {
+    const bearnav::Match* match;
+    double taught_bearing;  // rad, left positive
+    double bearing_rate;    // its taught change per metre (rad/m)
+    double bearing_shift;   // the view's bearing less the taught one (rad)
+    std::optional<double> height_rate;  // px/m, once the heights' fit has looked for it
+  };
+
   // The taught change per metre of a quantity of the feature at `taught_point` in the measuring
   // local map (`at_base` there; `value` of its position in a neighbour, if any): between the
   // neighbours on either side, or between the one it is seen in and the measuring local map.
@@ -275,32 +364,41 @@ class VisualLocaliser final : public bearnav::Localiser {
     bool by_heights = heights_;
     for (const Neighbour& n : neighbours)
       by_heights = by_heights && std::abs(n.heading) <= kMaxHeightsTurn;
-    std::vector<cv::Vec2d> rows;
-    std::vector<double> y;
     // For the heights, the line's heading term must be the view's heading: less the taught turn,
     // which on a sharp corner is radians per metre.
     const auto bearing_there = [&](const cv::Point2f& p, const Neighbour& n) {
       return std::optional<double>(bearing(p.x) - (by_heights ? n.heading : 0.0));
     };
+    std::vector<SharedFeature> shared;
     for (const bearnav::Match& m : view.matches) {
       const double taught = bearing(m.map_point.x);
-      const auto q = taught_rate(m.map_point, neighbours, taught, bearing_there);
-      if (!q) continue;
-      rows.emplace_back(1.0, *q);
-      y.push_back(bearing(m.view_point.x) - taught);
+      if (const auto q = taught_rate(m.map_point, neighbours, taught, bearing_there))
+        shared.push_back({&m, taught, *q, bearing(m.view_point.x) - taught});
     }
-    if (static_cast<int>(rows.size()) < min_parallax_features_) return std::nullopt;
+    if (static_cast<int>(shared.size()) < min_parallax_features_) return std::nullopt;
+    std::vector<cv::Vec2d> rows;
+    std::vector<double> y;
+    for (const SharedFeature& f : shared) {
+      rows.emplace_back(1.0, f.bearing_rate);
+      y.push_back(f.bearing_shift);
+    }
     const auto line = robust_line(rows, y, focal);
     if (!line) return std::nullopt;
     auto [fit, sigma_offset] = *line;
+    std::optional<std::pair<double, double>> sideways;
     if (by_heights) {
-      const auto vertical = place_by_heights(view, neighbours, fit[0], focal, in);
+      const auto vertical = place_by_heights(shared, neighbours, fit[0], focal, in);
       if (!vertical) return std::nullopt;
       std::tie(fit, sigma_offset) = *vertical;
+      sideways = sideways_by_parallax(shared, fit[1], focal, in.image_size);
     }
     if (sigma_offset > measurement_sigma_) return std::nullopt;
     const double sigma = std::max(sigma_offset, parallax_sigma_floor_);
-    if (std::abs(fit[1]) <= kMaxParallaxSpan) return Measurement{here + fit[1], sigma, by_heights};
+    if (std::abs(fit[1]) <= kMaxParallaxSpan) {
+      Measurement measured{here + fit[1], sigma, by_heights};
+      if (sideways) std::tie(measured.lateral, measured.lateral_sigma) = *sideways;
+      return measured;
+    }
     // Beyond its span a fit is no place, but past the path's first or last local map no local
     // map brackets the view either, and the scores' parabola would place it within them, where
     // the filter then settles. There a fit by the heights (which a sideways offset leaves alone)
@@ -326,16 +424,22 @@ class VisualLocaliser final : public bearnav::Localiser {
     std::size_t behind = 0;
     while (distances[behind + 1] <= first.distance) ++behind;
     const std::size_t ahead = behind + 1;
-    double sum = 0.0, sigma = 0.0;
-    int count = 0;
+    double sum = 0.0, sigma = 0.0, lateral_sum = 0.0, lateral_sigma = 0.0;
+    int count = 0, lateral_count = 0;
     for (const std::size_t k : {behind, ahead}) {
       if (!aligned[k].vote.conclusive) continue;
       const auto fit = k == base ? first : place_by_parallax(k, locals, aligned[k], in);
-      if (fit && fit->by_heights && !fit->beyond)
-        sum += fit->distance, sigma = std::max(sigma, fit->sigma), ++count;
+      if (!fit || !fit->by_heights || fit->beyond) continue;
+      sum += fit->distance, sigma = std::max(sigma, fit->sigma), ++count;
+      if (fit->lateral)
+        lateral_sum += *fit->lateral, lateral_sigma = std::max(lateral_sigma, fit->lateral_sigma),
+            ++lateral_count;
     }
     if (count == 0) return first;
-    return Measurement{sum / count, sigma, true};
+    Measurement averaged{sum / count, sigma, true};
+    if (lateral_count > 0) averaged.lateral = lateral_sum / lateral_count;
+    averaged.lateral_sigma = lateral_sigma;
+    return averaged;
   }
 
   // Along-path offset from the features' heights in the image, which advancing scales away from
@@ -344,8 +448,8 @@ class VisualLocaliser final : public bearnav::Localiser {
   // changes a feature's depth), is an intercept (pitch) plus the offset times the feature's
   // taught change of height per metre.
   std::optional<std::pair<cv::Vec2d, double>> place_by_heights(
-      const bearnav::AlignResult& view, const std::vector<Neighbour>& neighbours, double heading,
-      double focal, const bearnav::LocaliserInput& in) const {
+      std::vector<SharedFeature>& shared, const std::vector<Neighbour>& neighbours,
+      double heading, double focal, const bearnav::LocaliserInput& in) const {
     const double centre_x = 0.5 * in.image_size.width, centre_y = 0.5 * in.image_size.height;
     std::vector<cv::Vec2d> rows;
     std::vector<double> y;
@@ -358,7 +462,8 @@ class VisualLocaliser final : public bearnav::Localiser {
       if (!(turned > kMinTurnedCosine)) return std::nullopt;
       return (centre_y - (p.y + 0.5)) * std::cos(bearing) / turned;
     };
-    for (const bearnav::Match& m : view.matches) {
+    for (SharedFeature& f : shared) {
+      const bearnav::Match& m = *f.match;
       const double taught = centre_y - (m.map_point.y + 0.5);
       const auto seen = height(m.view_point, heading);
       if (!seen) continue;
@@ -368,13 +473,41 @@ class VisualLocaliser final : public bearnav::Localiser {
         if (!there) return std::nullopt;
         return *there - taught;
       };
-      const auto rate = taught_rate(m.map_point, neighbours, 0.0, change_there);
-      if (!rate) continue;
-      rows.emplace_back(1.0, *rate);
+      f.height_rate = taught_rate(m.map_point, neighbours, 0.0, change_there);
+      if (!f.height_rate) continue;
+      rows.emplace_back(1.0, *f.height_rate);
       y.push_back(*seen - taught);
     }
     if (static_cast<int>(rows.size()) < min_parallax_features_) return std::nullopt;
     return robust_line(rows, y, 1.0);
+  }
+
+  // The view's offset to the side of the taught path (m, left positive), once the heights gave
+  // the offset along it, and its standard error: what the offset along leaves of each feature's
+  // bearing shift is the heading plus the sideways offset times -cos^2(bearing) / depth. The
+  // feature's taught change of height gives its depth: advancing a metre moves a feature away
+  // from the horizon by its height over its depth. (Its bearing's change says so too, less the
+  // taught turn; with it the sideways offsets followed the sim's truth less closely, correlation
+  // 0.38-0.49 against 0.66-0.74 over the oval's loops by day.)
+  std::optional<std::pair<double, double>> sideways_by_parallax(
+      const std::vector<SharedFeature>& shared, double along, double focal,
+      const cv::Size& image_size) const {
+    const double centre_y = 0.5 * image_size.height;
+    std::vector<cv::Vec2d> rows;
+    std::vector<double> y;
+    for (const SharedFeature& f : shared) {
+      const double up = centre_y - (f.match->map_point.y + 0.5);
+      if (!f.height_rate || std::abs(up) < kMinHeightPx) continue;
+      const double inverse_depth = *f.height_rate / up;
+      if (!(inverse_depth > 0.0)) continue;
+      const double cos_b = std::cos(f.taught_bearing);
+      rows.emplace_back(1.0, -cos_b * cos_b * inverse_depth);
+      y.push_back(f.bearing_shift - along * f.bearing_rate);
+    }
+    if (static_cast<int>(rows.size()) < min_parallax_features_) return std::nullopt;
+    const auto line = robust_line(rows, y, focal);
+    if (!line || !(std::abs(line->first[1]) < kMaxParallaxSpan)) return std::nullopt;
+    return std::make_pair(line->first[1], line->second);
   }
 
   // The densest line (below), then least-squares fits that each keep what lies near the last
@@ -465,6 +598,9 @@ class VisualLocaliser final : public bearnav::Localiser {
   int min_parallax_features_;
   double parallax_sigma_floor_;
   bool heights_;
+  double lateral_noise_;
+  double lateral_sigma_floor_;
+  bool close_loops_;
   std::deque<PairMotion> motions_;
   static constexpr std::size_t kPairsKept = 12;  // the pairs of the compared window, and a few
   // Features of adjacent local maps move vertically by a few pixels at most (outward from the
@@ -483,12 +619,24 @@ class VisualLocaliser final : public bearnav::Localiser {
   // The largest taught turn between a local map and a neighbour (rad) at which the heights place
   // the view: the oval's curves turn 0.17 rad between two, the square's corners up to 1.3.
   static constexpr double kMaxHeightsTurn = 0.5;
+  // A feature nearer the horizon than this (px) moves too little in height to give its depth.
+  static constexpr double kMinHeightPx = 20.0;
   static constexpr double kGate = 3.0;  // standard deviations an accepted measurement may be off
   double correction_ = 0.0;
   double replay_pace_ = 1.0;
   double offset_ = 0.0, rate_ = 0.0;
   double p_oo_ = 0.0, p_or_ = 0.0, p_rr_ = 0.0;
+  // Before the first measurement the sideways offset is anything a repeat may start from.
+  static constexpr double kUnknownLateral = 1.0;
+  double lateral_ = 0.0, p_lateral_ = 0.0;
   std::optional<double> last_distance_;
+  std::optional<double> loop_length_;  // where the path closes, as closes_at() found
+  // The local maps at either end of the path that closes_at() compares.
+  static constexpr std::size_t kClosingMaps = 3;
+  // How far a closed path's odometry may have drifted from its start by the end: turned, in
+  // radians, and moved, as a fraction of the path's length.
+  static constexpr double kMaxClosingTurn = 0.5;
+  static constexpr double kMaxClosingDrift = 0.2;
 };
 
 bearnav::Plugin* create(const nlohmann::json& params) {
@@ -499,9 +647,10 @@ const bearnav::PluginDescriptor descriptor{
     bearnav::kPluginAbiVersion,
     "visual",
     bearnav::PluginKind::Localiser,
-    "1.4.0",
-    "aligns the view with the neighbouring local maps, measures its place between them by "
-    "parallax, and corrects the odometric distance toward it, smoothly and within bounds",
+    "1.5.0",
+    "aligns the view with the neighbouring local maps, measures its place between them and to "
+    "the side of the path by parallax, corrects the odometric distance toward it, smoothly and "
+    "within bounds, and ends the loops of a closed path where it meets its start",
     R"({
       "neighbours": 2,        // local maps compared on each side of the current estimate
       "min_support": 10,      // votes the best local map needs to count as a measurement
@@ -523,7 +672,11 @@ const bearnav::PluginDescriptor descriptor{
                                      // fits of successive views share their scene, so their errors
                                      // are not independent
       "offset_noise": 0.02,   // m per sqrt(m) travelled: random drift of the offset
-      "rate_noise": 0.002     // 1/sqrt(m): random drift of the scale error
+      "rate_noise": 0.002,    // 1/sqrt(m): random drift of the scale error
+      "lateral_noise": 0.05,  // m per sqrt(m) travelled: random drift of the sideways offset
+      "lateral_sigma_floor": 0.02, // m; the standard deviation a sideways fit is given at least
+      "close_loops": true     // where the path ends back at its start, end every loop there
+                              // (false: where the operator stopped)
     })",
     &create};
 

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <optional>
 
 #include "bearnav/engine.hpp"
 #include "bearnav/learned_map.hpp"
@@ -232,6 +234,78 @@ TEST(Repeat, AProfileHeldBackByTheLocaliserStillTurnsTheTaughtAngle) {
   }
 }
 
+// A localiser that takes the odometric distance as it is, finds the path closed at `closes` and
+// the robot `lateral` metres to its left.
+class Scripted final : public Localiser {
+ public:
+  Scripted(std::optional<double> closes, std::optional<double> lateral)
+      : closes_(closes), lateral_(lateral) {}
+  Localisation localise(const LocaliserInput& in) override {
+    Localisation at;
+    at.map_index = in.map->nearest_local_map(in.distance);
+    at.lateral = lateral_;
+    return at;
+  }
+  void reset() override {}
+  std::optional<double> closes_at(const LocaliserInput&) override { return closes_; }
+
+ private:
+  std::optional<double> closes_, lateral_;
+};
+
+RepeatRun repeat_scripted(const Map& map, std::shared_ptr<Localiser> localiser, int traversals,
+                          double lateral_lookahead = 0.0) {
+  test::FakeRobot robot(kStraight);
+  RepeatSettings settings;
+  settings.traversals = traversals;
+  settings.localiser = std::move(localiser);
+  settings.lateral_lookahead = lateral_lookahead;
+  RepeatRun run;
+  RunHooks hooks;
+  hooks.on_step = [&](const StepSnapshot& step) { run.steps.push_back(*step.record); };
+  run.result = repeat(robot, make_aligner(Config::builtin_default(), test::build_registry()), map,
+                      settings, hooks);
+  run.end = *robot.ground_truth();
+  return run;
+}
+
+// Where the localiser finds that the path meets its start before the operator's end, every loop
+// ends there; a place at or past the end, where the profile stops, is not taken.
+TEST(Repeat, ALoopEndsWhereTheLocaliserFindsThePathClosed) {
+  test::TempDir temp;
+  const Map map = teach_path(temp.path() / "map", Config::builtin_default());
+  const double closes = map.repeat_length() - 0.1;
+  const RepeatRun run = repeat_scripted(map, std::make_shared<Scripted>(closes, std::nullopt), 3);
+  ASSERT_EQ(run.result.loops.size(), 3u);
+  for (std::size_t k = 0; k < run.result.loops.size(); ++k)
+    EXPECT_NEAR(run.result.loops[k].ground_truth->x, (k + 1) * closes, 1e-5) << "loop " << k + 1;
+  for (const double beyond : {map.repeat_length(), map.repeat_length() + 0.1, 0.0}) {
+    const RepeatRun past = repeat_scripted(map, std::make_shared<Scripted>(beyond, std::nullopt), 2);
+    ASSERT_EQ(past.result.loops.size(), 2u);
+    EXPECT_NEAR(past.result.loops[1].ground_truth->x, 2 * map.repeat_length(), 1e-5)
+        << "closes at " << beyond;
+  }
+}
+
+// The robot on the taught heading, 0.1 m left of the path: the vote sees no heading error, and
+// with lateral_lookahead 0.5 m the repeat steers to the right by atan(0.1 / 0.5) times the gain;
+// with 0 by the vote alone.
+TEST(Repeat, SteersTowardThePathWhereTheLocaliserMeasuredItsSide) {
+  test::TempDir temp;
+  const Map map = teach_path(temp.path() / "map", Config::builtin_default());
+  for (const double lookahead : {0.0, 0.5}) {
+    const RepeatRun run = repeat_scripted(map, std::make_shared<Scripted>(std::nullopt, 0.1), 1,
+                                          lookahead);
+    const TelemetryRecord& first = run.steps.front();
+    ASSERT_TRUE(first.conclusive);
+    ASSERT_TRUE(first.lateral);
+    EXPECT_EQ(*first.lateral, 0.1);
+    EXPECT_NEAR(first.bearing_rad, 0.0, 0.005);
+    const double toward = lookahead > 0.0 ? -std::atan(0.1 / lookahead) : 0.0;
+    EXPECT_NEAR(first.correction, first.bearing_rad + toward, 1e-9) << "lookahead " << lookahead;
+  }
+}
+
 TEST(Repeat, RefusesAMapTaughtWithAnotherDescriptor) {
   test::TempDir temp;
   const Map map = teach_path(temp.path() / "map",
@@ -257,14 +331,17 @@ TEST(Telemetry, WritesCsvAndJsonLines) {
   record.distance = 1.5;
   record.shift_px = -3.25;
   record.ground_truth = Pose2D{1.0, 2.0, 0.5};
+  record.lateral = -0.04;
   {
     TelemetryWriter csv(temp.path() / "t.csv");
     TelemetryWriter jsonl(temp.path() / "t.jsonl");
     for (auto* writer : {&csv, &jsonl}) {
       writer->write(record);
       record.ground_truth.reset();
+      record.lateral.reset();
       writer->write(record);
       record.ground_truth = Pose2D{1.0, 2.0, 0.5};
+      record.lateral = -0.04;
     }
   }
   std::ifstream csv(temp.path() / "t.csv");
@@ -278,7 +355,9 @@ TEST(Telemetry, WritesCsvAndJsonLines) {
   std::getline(jsonl, first);
   std::getline(jsonl, second);
   EXPECT_EQ(nlohmann::json::parse(first).at("ground_truth").at("y"), 2.0);
+  EXPECT_EQ(nlohmann::json::parse(first).at("lateral"), -0.04);
   EXPECT_FALSE(nlohmann::json::parse(second).contains("ground_truth"));
+  EXPECT_FALSE(nlohmann::json::parse(second).contains("lateral"));
 }
 
 }  // namespace

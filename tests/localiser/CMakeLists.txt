@@ -1,1 +1,1 @@
-bearnav_add_test(NAME localiser_test SOURCES localiser_test.cpp PLUGINS sim orb histogram odometry visual)
+bearnav_add_test(NAME localiser_test SOURCES localiser_test.cpp PLUGINS sim orb agast brief histogram odometry visual)

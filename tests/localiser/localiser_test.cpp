@@ -7,7 +7,9 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "bearnav/engine.hpp"
 #include "bearnav/evaluation.hpp"
@@ -168,11 +170,31 @@ TEST_F(Localisers, BadParametersNameTheParameter) {
   }
 }
 
-// The views of a second teach whose start was moved by (x, y) m from the first's: where on the
-// first teach's path the visual localiser places each, against the truth (the taught distance
-// whose ground-truth pose is nearest the view's), RMS from 2 m on, since the correction moves at
-// most 0.2 m per metre.
-double place_error_rms(const std::string& name, double x, double y, const nlohmann::json& params) {
+// The taught distance whose ground-truth pose is nearest `pose`, searched in steps of `step` m, and
+// how far to the left of that taught pose `pose` is.
+struct TaughtPlace {
+  double distance = 0.0, lateral = 0.0;
+};
+
+TaughtPlace nearest_taught(const Map& map, const Pose2D& pose, double step) {
+  TaughtPlace nearest;
+  double best = std::numeric_limits<double>::infinity();
+  for (double s = 0.0; s <= map.length(); s += step) {
+    const Pose2D taught = *taught_pose_at(map, s);
+    const double dx = pose.x - taught.x, dy = pose.y - taught.y;
+    if (std::hypot(dx, dy) < best) {
+      best = std::hypot(dx, dy);
+      nearest = {s, -std::sin(taught.theta) * dx + std::cos(taught.theta) * dy};
+    }
+  }
+  return nearest;
+}
+
+// The views of a second teach whose start was moved by (x, y) m from the first's, from 2 m on
+// (the correction moves at most 0.2 m per metre): where the visual localiser places each, and the
+// truth, the taught distance whose ground-truth pose is nearest the view's.
+std::vector<std::pair<double, double>> place_views(const std::string& name, double x, double y,
+                                                   const nlohmann::json& params) {
   nlohmann::json json = nlohmann::json::parse(
       R"({"feature": {"detector": "orb"}, "teach": {"map_spacing": 0.2},
           "robot": {"name": "sim", "params": {"path": "oval"}}})");
@@ -182,24 +204,23 @@ double place_error_rms(const std::string& name, double x, double y, const nlohma
     teach_from_config(Config::from_json(json, "localiser test"), test::build_registry(), folder);
   const Map views = Map::load(folder);
   const auto visual = make("visual", params);
-  double squares = 0.0;
-  int checked = 0;
+  std::vector<std::pair<double, double>> placed;
   for (std::size_t k = 2; k + 3 < views.local_map_count(); ++k) {
     const LocalMap& view = views.local_maps()[k];
     const Localisation at = visual->localise(Localisers::input(view.distance, &view.features));
     if (view.distance < 2.0) continue;
-    double best = std::numeric_limits<double>::infinity(), truth = 0.0;
-    for (double s = 0.0; s <= Localisers::map().length(); s += 0.002) {
-      const Pose2D taught = *taught_pose_at(Localisers::map(), s);
-      const double d = std::hypot(taught.x - view.ground_truth->x, taught.y - view.ground_truth->y);
-      if (d < best) best = d, truth = s;
-    }
-    const double error = view.distance + at.correction - truth;
-    squares += error * error;
-    ++checked;
+    placed.emplace_back(view.distance + at.correction,
+                        nearest_taught(Localisers::map(), *view.ground_truth, 0.002).distance);
   }
-  EXPECT_GT(checked, 20);
-  return std::sqrt(squares / std::max(1, checked));
+  EXPECT_GT(placed.size(), 20u);
+  return placed;
+}
+
+double place_error_rms(const std::string& name, double x, double y, const nlohmann::json& params) {
+  double squares = 0.0;
+  const auto placed = place_views(name, x, y, params);
+  for (const auto& [place, truth] : placed) squares += (place - truth) * (place - truth);
+  return std::sqrt(squares / std::max<std::size_t>(1, placed.size()));
 }
 
 // A second teach started 0.1 m further along the path, half a local map spacing: its views lie
@@ -229,19 +250,46 @@ TEST_F(Localisers, VisualPlacesAViewBesideThePathByTheFeaturesHeights) {
   EXPECT_LT(by_heights, 0.7 * by_bearings);
 }
 
+// The oval's teach stopped a little past its start. The truth is the distance at which the
+// taught path comes back to the first local map's place: the last local map's, less how far past
+// the first's ground-truth pose, along its heading, the last's lies. A path whose end sees another
+// scene than its start does not close.
+TEST_F(Localisers, VisualFindsWhereAClosedPathMeetsItsStart) {
+  const auto visual = make("visual");
+  visual->reset();
+  const std::optional<double> closes = visual->closes_at(input(0.0, nullptr));
+  ASSERT_TRUE(closes) << "the oval closes";
+  const LocalMap& first = map().local_maps().front();
+  const LocalMap& last = map().local_maps().back();
+  const Pose2D a = *first.ground_truth, b = *last.ground_truth;
+  const double past = (b.x - a.x) * std::cos(a.theta) + (b.y - a.y) * std::sin(a.theta);
+  std::cout << "the oval closes at " << *closes << " m, the truth " << last.distance - past
+            << " m; the operator stopped at " << map().repeat_length() << " m" << std::endl;
+  EXPECT_NEAR(*closes, last.distance - past, 0.02);
+  EXPECT_LT(*closes, map().repeat_length());
+
+  const nlohmann::json open = nlohmann::json::parse(
+      R"({"feature": {"detector": "orb"}, "teach": {"map_spacing": 0.2},
+          "robot": {"name": "sim", "params": {"path": [
+            {"linear": 0.3, "angular": 0.0, "length": 2.0},
+            {"linear": 0.3, "angular": 0.3, "length": 2.0},
+            {"linear": 0.3, "angular": 0.0, "length": 2.0}]}}})");
+  const std::filesystem::path open_folder = folder() / "open";
+  teach_from_config(Config::from_json(open, "localiser test"), test::build_registry(), open_folder);
+  const Map path = Map::load(open_folder);
+  LocaliserInput on_open = input(0.0, nullptr);
+  on_open.map = &path;
+  visual->reset();
+  EXPECT_FALSE(visual->closes_at(on_open)) << "a path that turns away closed";
+}
+
 // Closed loop on the simulator: the repeat's odometry over-reads the distance by 15 % where the
 // teach's did by 2 % (the sim's scale_error), so the odometric distance runs ahead of the true
 // place by about 13 % of the distance travelled. The true place is the taught distance whose
 // ground-truth pose is nearest the robot's; the visual localiser's correction must follow the true
 // offset within 10 cm, where the odometry localiser's error is the whole offset.
 double true_offset(const Map& map, const TelemetryRecord& r) {
-  double best = std::numeric_limits<double>::infinity(), at = 0.0;
-  for (double s = 0.0; s <= map.length(); s += 0.005) {
-    const Pose2D taught = *taught_pose_at(map, s);
-    const double d = std::hypot(taught.x - r.ground_truth->x, taught.y - r.ground_truth->y);
-    if (d < best) best = d, at = s;
-  }
-  return at - (r.distance - r.distance_correction);
+  return nearest_taught(map, *r.ground_truth, 0.005).distance - (r.distance - r.distance_correction);
 }
 
 // One loop of the oval for each of three noise seeds, whose checked stretch holds its second half
@@ -285,6 +333,70 @@ TEST_F(Localisers, VisualFollowsTheTrueOffsetInClosedLoop) {
   std::cout << "correction against the true offset, RMS over " << checked << " steps: " << rms
             << " m" << std::endl;
   EXPECT_LT(rms, 0.035);
+}
+
+// Repeats of the oval with the default frontend, from the path's start, seeds 3 to 6, from 1 m
+// on. Steering by the vote alone, the robot wanders a few centimetres to either side: the
+// sideways offsets the views measured must follow the truth (they read it about halved, the
+// taught depths being noisy); steering toward the path by them as well (a lookahead of 0.3 m),
+// the robot must keep nearer the path.
+TEST_F(Localisers, VisualMeasuresHowFarBesideThePathTheRobotIs) {
+  const std::filesystem::path taught = folder() / "agast-brief";
+  nlohmann::json teach = nlohmann::json::parse(
+      R"({"feature": {"detector": "agast", "descriptor": "brief"}, "teach": {"map_spacing": 0.2},
+          "robot": {"name": "sim", "params": {"path": "oval", "odometry": {"slip_noise": 0.0}}},
+          "map": {"fsync": false}})");
+  if (!std::filesystem::exists(taught))
+    teach_from_config(Config::from_json(teach, "localiser test"), test::build_registry(), taught);
+  const Map map = Map::load(taught);
+  double beside_rms[2] = {0.0, 0.0};
+  for (const int steer : {0, 1}) {
+    double beside = 0.0, measured_sum = 0.0, truth_sum = 0.0, product = 0.0, measured_squares = 0.0,
+           truth_squares = 0.0;
+    int all = 0, measured = 0, sided = 0, same_side = 0;
+    for (const int seed : {3, 4, 5, 6}) {
+      nlohmann::json repeat = teach;
+      repeat["robot"]["params"] = {{"path", "oval"}, {"noise_seed", seed}};
+      repeat["localiser"] = "visual";
+      const Config config = Config::from_json(repeat, "localiser test");
+      RepeatSettings settings = repeat_settings(config);
+      settings.traversals = 1;
+      settings.lateral_lookahead = steer ? 0.3 : 0.0;
+      std::vector<TelemetryRecord> steps;
+      RunHooks hooks;
+      hooks.on_step = [&](const StepSnapshot& s) { steps.push_back(*s.record); };
+      repeat_from_config(config, test::build_registry(), map, settings, hooks);
+      for (const TelemetryRecord& r : steps) {
+        if (r.distance < 1.0) continue;
+        const double truth = nearest_taught(map, *r.ground_truth, 0.005).lateral;
+        beside += truth * truth, ++all;
+        if (!r.lateral) continue;
+        ++measured;
+        measured_sum += *r.lateral, truth_sum += truth, product += *r.lateral * truth;
+        measured_squares += *r.lateral * *r.lateral, truth_squares += truth * truth;
+        if (std::abs(truth) < 0.02) continue;
+        ++sided;
+        same_side += (*r.lateral > 0.0) == (truth > 0.0);
+      }
+    }
+    beside_rms[steer] = std::sqrt(beside / all);
+    ASSERT_GT(measured, all / 2);
+    const double n = measured;
+    const double covariance = product / n - measured_sum / n * truth_sum / n;
+    const double measured_variance = measured_squares / n - std::pow(measured_sum / n, 2);
+    const double truth_variance = truth_squares / n - std::pow(truth_sum / n, 2);
+    const double correlation = covariance / std::sqrt(measured_variance * truth_variance);
+    std::cout << (steer ? "steering toward the path: " : "steering by the vote: ") << measured
+              << " of " << all << " steps measured the side, correlation with the truth "
+              << correlation << ", the truth per metre measured " << covariance / measured_variance
+              << "; the right side in " << same_side << " of " << sided
+              << " more than 2 cm beside; the robot " << beside_rms[steer]
+              << " m RMS beside the path" << std::endl;
+    if (steer) continue;
+    EXPECT_GT(correlation, 0.5);
+    EXPECT_GE(same_side, sided * 3 / 4);
+  }
+  EXPECT_LT(beside_rms[1], 0.9 * beside_rms[0]);
 }
 
 }  // namespace

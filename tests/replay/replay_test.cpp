@@ -16,10 +16,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The replay backend shows the recorded image of the distance reached, shifted by the heading
+// error: a robot there is never beside the route, so steering toward it by a sideways offset
+// (lateral_lookahead) only turns it off the route's heading.
 Config replay_config(const std::string& route, double offset, double hfov_deg) {
   return Config::from_json(
       {{"feature", {{"detector", "orb"}}},
        {"map", {{"fsync", false}, {"thumbnail_width", 320}}},
+       {"repeat", {{"lateral_lookahead", 0.0}}},
        {"robot",
         {{"name", "replay"},
          {"params", {{"route", route}, {"start_heading_offset", offset}, {"hfov_deg", hfov_deg},

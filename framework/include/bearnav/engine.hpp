@@ -86,6 +86,11 @@ struct RepeatSettings {
   // rad/s of steering per radian of bearing error, so it does not depend on the image width.
   double gain = 1.0;
   double max_correction = 1.0;  // rad/s, the largest visual correction added to the profile
+  // Where the localiser measured the robot's offset to the side of the taught path, the bearing
+  // it steers to is the vote's less atan(offset / lateral_lookahead): toward the path, meeting it
+  // about this many metres ahead. 0: by the vote alone, as the paper (and this struct's default;
+  // the built-in config's is 0.3).
+  double lateral_lookahead = 0.0;
   int traversals = 1;           // loops of the path, each starting where the last one ended
   double control_period = 0.1;  // seconds per loop step
   double vision_only_speed = 0.3;  // m/s in VisionOnly mode

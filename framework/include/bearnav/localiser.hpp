@@ -56,6 +56,9 @@ struct Localisation {
   // drives: a corner replayed at half pace, turned by the distance driven, is turned by twice
   // its angle.
   double replay_pace = 1.0;
+  // Metres the robot is to the left of the taught path (right: negative), where this step's view
+  // measured it; the repeat then also steers toward the path (RepeatSettings::lateral_lookahead).
+  std::optional<double> lateral;
 };
 
 // Decides where along the taught path the robot is, in the manner of a Nav2 plugin: one role,
@@ -68,6 +71,12 @@ class BEARNAV_API Localiser : public Plugin {
   virtual Localisation localise(const LocaliserInput& input) = 0;
   // Forgets every earlier step: the next localise() belongs to a new repeat.
   virtual void reset() = 0;
+  // Where a path that ends where it began closes: the distance along it at which the robot is
+  // back at the first local map's place, so that a repeat ends each loop there and begins the next
+  // from the first local map. Nothing for a path that does not close, or where the localiser
+  // cannot tell: loops then end where the operator stopped (Map::repeat_length()). Called once
+  // per repeat, after reset(), with no view. Throws Error when a local map cannot be read.
+  virtual std::optional<double> closes_at(const LocaliserInput& input);
 };
 
 }  // namespace bearnav

@@ -24,6 +24,8 @@ struct TelemetryRecord {
   // repeat: profile metres replayed per metre of the path while the localiser's correction takes
   // up an offset (Localisation::replay_pace); the profile's turns follow it
   double replay_pace = 1.0;
+  // repeat: metres left of the taught path where the localiser measured it this step
+  std::optional<double> lateral;
   int features = 0;  // in the current view
   int matches = 0;
   int votes = 0;  // matches that agree with the winning shift

@@ -7,12 +7,12 @@
 namespace bearnav {
 
 // Raised whenever the layout of PluginDescriptor, of any plugin interface or of a framework class
-// a plugin uses changes (6: a Localisation says at what pace its correction makes the repeat
-// replay the profile, and a Map counts the records repeats learned). A plugin built against
+// a plugin uses changes (7: a Localisation says how far to the side of the taught path the view
+// placed the robot). A plugin built against
 // another value is refused at load time instead of crashing later. Types of other libraries
 // cross the boundary too (cv::Mat, nlohmann::json, std::string), so PluginBuild records their
 // versions as the plugin saw them at compile time.
-inline constexpr int kPluginAbiVersion = 6;
+inline constexpr int kPluginAbiVersion = 7;
 
 enum class PluginKind { Feature, Voting, Robot, Localiser };
 BEARNAV_API const char* to_string(PluginKind kind);

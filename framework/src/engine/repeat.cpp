@@ -84,7 +84,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
   }
   // Where the operator stopped: a repeat to the taught length, coasting included, could stall
   // millimetres short of it.
-  const double length = map.repeat_length();
+  double length = map.repeat_length();
   if (!(length > 0.0)) throw Error("the map's path has zero length; nothing to repeat");
   if (settings.traversals < 1) throw Error("repeat: traversals must be at least 1");
 
@@ -99,16 +99,24 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
   RepeatResult result;
   TelemetryRecord record;
   detail::InconclusiveSlowdown slowdown(settings.inconclusive_streak, settings.inconclusive_speed);
+  const cv::Size image_size(camera.width, camera.height);
   try {
     detail::wait_for_sensors(robot, clock, safety, use_vision, hooks);
-    if (settings.localiser) settings.localiser->reset();
+    if (settings.localiser) {
+      settings.localiser->reset();
+      // Never past the operator's end: the profile stops there.
+      if (use_vision)
+        if (const auto closes = settings.localiser->closes_at(
+                {0.0, &map, nullptr, &aligner, image_size, &local_maps});
+            closes && *closes > 0.0 && *closes < length)
+          length = *closes;
+    }
     double age = 0.0;
     const double start_distance = detail::fresh_odometry(robot, safety, &age).distance;
     double traversal_start = 0.0;
     double progress_distance = start_distance;
     double progress_time = clock.elapsed();
     const double run_start = progress_time;
-    const cv::Size image_size(camera.width, camera.height);
     bool stepped = false;  // `record` holds a step of this run
 
     while (true) {
@@ -179,6 +187,7 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
       record.map_index = at.map_index;
       record.maps_compared = at.maps_compared;
       record.replay_pace = at.replay_pace;
+      record.lateral = at.lateral;
 
       std::shared_ptr<const LocalMap> local_map;  // held for the step's observers
       AlignResult aligned;
@@ -210,8 +219,11 @@ RepeatResult repeat(RobotBackend& backend, const Aligner& aligner, const Map& ma
           if (aligned.vote.conclusive) {
             record.shift_px = aligned.vote.shift_px;
             record.bearing_rad = bearing_from_shift(aligned.vote.shift_px, camera);
-            record.correction = std::clamp(settings.gain * record.bearing_rad,
-                                           -settings.max_correction, settings.max_correction);
+            double bearing = record.bearing_rad;
+            if (at.lateral && settings.lateral_lookahead > 0.0)
+              bearing -= std::atan(*at.lateral / settings.lateral_lookahead);
+            record.correction = std::clamp(settings.gain * bearing, -settings.max_correction,
+                                           settings.max_correction);
           }
         }
         snapshot.local_map = local_map.get();

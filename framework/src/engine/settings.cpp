@@ -83,6 +83,7 @@ RepeatSettings repeat_settings(const Config& config) {
     settings.mode = parse_repeat_mode(repeat.one_of("mode", mode_choices()));
     settings.gain = repeat.non_negative_number("gain");
     settings.max_correction = repeat.positive_number("max_correction");
+    settings.lateral_lookahead = repeat.non_negative_number("lateral_lookahead");
     settings.traversals = repeat.integer_in("traversals", 1, 1000000);
     settings.control_period = repeat.positive_number("control_period");
     settings.vision_only_speed = repeat.positive_number("vision_only_speed");

@@ -45,6 +45,7 @@ nlohmann::json telemetry_json(const TelemetryRecord& r) {
       {"odometry_age", age_json(r.odometry_age)}, {"camera_age", age_json(r.camera_age)},
       {"camera_fresh", r.camera_fresh}, {"overruns", r.overruns}, {"step_ms", r.step_ms}};
   if (r.ground_truth) line["ground_truth"] = pose_json(*r.ground_truth);
+  if (r.lateral) line["lateral"] = *r.lateral;
   return line;
 }
 
