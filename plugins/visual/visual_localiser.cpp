@@ -192,11 +192,16 @@ class VisualLocaliser final : public bearnav::Localiser {
     p_lateral_ += lateral_noise_ * lateral_noise_ * travelled;
   }
 
+  // An innovation within kGate standard deviations of what the filter expects (variance `s`).
+  static bool within_gate(double innovation, double s) {
+    return innovation * innovation <= kGate * kGate * s;
+  }
+
   // False for an outlier: another place looks alike.
   bool update(double measured_offset, double sigma) {
     const double innovation = measured_offset - offset_;
     const double s = p_oo_ + sigma * sigma;
-    if (innovation * innovation > kGate * kGate * s) return false;
+    if (!within_gate(innovation, s)) return false;
     const double k_o = p_oo_ / s, k_r = p_or_ / s;
     offset_ += k_o * innovation;
     rate_ = std::clamp(rate_ + k_r * innovation, -max_scale_error_, max_scale_error_);
@@ -215,7 +220,7 @@ class VisualLocaliser final : public bearnav::Localiser {
   std::optional<double> follow_sideways(double measured, double sigma) {
     const double innovation = measured - lateral_;
     const double s = p_lateral_ + sigma * sigma;
-    if (innovation * innovation > kGate * kGate * s) return std::nullopt;
+    if (!within_gate(innovation, s)) return std::nullopt;
     const double gain = p_lateral_ / s;
     lateral_ += gain * innovation;
     p_lateral_ -= gain * p_lateral_;

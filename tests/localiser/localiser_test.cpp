@@ -191,10 +191,9 @@ TaughtPlace nearest_taught(const Map& map, const Pose2D& pose, double step) {
 }
 
 // The views of a second teach whose start was moved by (x, y) m from the first's, from 2 m on
-// (the correction moves at most 0.2 m per metre): where the visual localiser places each, and the
-// truth, the taught distance whose ground-truth pose is nearest the view's.
-std::vector<std::pair<double, double>> place_views(const std::string& name, double x, double y,
-                                                   const nlohmann::json& params) {
+// (the correction moves at most 0.2 m per metre): the RMS of where the visual localiser places
+// each against the truth, the taught distance whose ground-truth pose is nearest the view's.
+double place_error_rms(const std::string& name, double x, double y, const nlohmann::json& params) {
   nlohmann::json json = nlohmann::json::parse(
       R"({"feature": {"detector": "orb"}, "teach": {"map_spacing": 0.2},
           "robot": {"name": "sim", "params": {"path": "oval"}}})");
@@ -204,23 +203,19 @@ std::vector<std::pair<double, double>> place_views(const std::string& name, doub
     teach_from_config(Config::from_json(json, "localiser test"), test::build_registry(), folder);
   const Map views = Map::load(folder);
   const auto visual = make("visual", params);
-  std::vector<std::pair<double, double>> placed;
+  double squares = 0.0;
+  int checked = 0;
   for (std::size_t k = 2; k + 3 < views.local_map_count(); ++k) {
     const LocalMap& view = views.local_maps()[k];
     const Localisation at = visual->localise(Localisers::input(view.distance, &view.features));
     if (view.distance < 2.0) continue;
-    placed.emplace_back(view.distance + at.correction,
-                        nearest_taught(Localisers::map(), *view.ground_truth, 0.002).distance);
+    const double error = view.distance + at.correction -
+                         nearest_taught(Localisers::map(), *view.ground_truth, 0.002).distance;
+    squares += error * error;
+    ++checked;
   }
-  EXPECT_GT(placed.size(), 20u);
-  return placed;
-}
-
-double place_error_rms(const std::string& name, double x, double y, const nlohmann::json& params) {
-  double squares = 0.0;
-  const auto placed = place_views(name, x, y, params);
-  for (const auto& [place, truth] : placed) squares += (place - truth) * (place - truth);
-  return std::sqrt(squares / std::max<std::size_t>(1, placed.size()));
+  EXPECT_GT(checked, 20);
+  return std::sqrt(squares / std::max(1, checked));
 }
 
 // A second teach started 0.1 m further along the path, half a local map spacing: its views lie
